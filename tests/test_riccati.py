@@ -11,6 +11,9 @@ Independent references used here:
 * :func:`lmi_gimc.hinf_norm` (Bruinsma–Steinbuch) for every closed-loop norm.
 * The sound frequency-wise Parrott lower bound (:func:`gamma_lower_bound`), which shows
   where SB10AD is wrong.
+* For the Nehari (Hankel) lower bound: a closed-form one-block model-matching problem
+  (optimum 1/3), the Riccati bisection with the bound switched off, and the Riccati test
+  just below the bound.
 
 slycot is in the ``test`` extras; SB10AD is only ever called on problems whose
 assumptions were checked first (it can loop for a very long time on singular ones: its
@@ -40,7 +43,11 @@ from lmi_gimc import (
     mixed_sensitivity_plant,
 )
 from lmi_gimc.problem import load_problem
+from lmi_gimc.synthesis import riccati as riccati_module
 from lmi_gimc.synthesis.riccati import (
+    _h2_gains,
+    _prepare,
+    _youla_blocks,
     bilinear_to_continuous,
     bilinear_to_discrete,
     gamma_lower_bound,
@@ -49,7 +56,7 @@ from lmi_gimc.synthesis.riccati import (
     regularized_gamma_sequence,
     riccati_feasible,
 )
-from lmi_gimc.systems import frequency_response
+from lmi_gimc.systems import frequency_response, statespace, tf_to_statespace
 
 slycot = pytest.importorskip("slycot")
 
@@ -425,7 +432,6 @@ def test_discrete_singular_names_the_transformed_assumption():
 
 def test_static_plant():
     # z = 0.5 w + u, y = 0.3 w + 2 u: K = 0.5/0.7 cancels w exactly, so γ_opt = 0
-    from lmi_gimc.systems import statespace
     P = statespace(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)),
                    [[0.5, 1.0], [0.3, 2.0]])
     d = hinfsyn_riccati(P, 1, 1)
@@ -471,3 +477,226 @@ def test_lower_bound_is_sound_on_seed():
     b = gamma_lower_bound(seed_plant(0.1), 1, 1)
     assert 0 < b["bound"] <= REF_SEED_W2[0.1]
     assert math.isfinite(b["frequency"])
+
+
+# ---------------------------------------------------------------------------------------
+# Hankel (Nehari) lower bound
+# ---------------------------------------------------------------------------------------
+def _freq(G, w):
+    """Frequency response of an (A, B, C, D) tuple at the frequencies w (rad/s)."""
+    return frequency_response(statespace(*G, 0), w)
+
+
+def _gamma_opt_without_hankel(monkeypatch, P, ny, nu, **kw):
+    """γ_opt by the Riccati bisection with the Hankel bound switched off (nan), i.e. an
+    estimate independent of the bound under test (and a check of the nan path)."""
+    with monkeypatch.context() as m:
+        m.setattr(riccati_module, "_hankel_bound", lambda nrm: (math.nan, "disabled"))
+        d = hinfsyn_riccati(P, ny, nu, **kw)
+    assert math.isnan(d.info["lower_bound_hankel"])
+    return d.gamma_opt
+
+
+def one_block_model_matching():
+    """P11 = 1/(s+2), P12 = (s−1)/(s+1), P21 = 1, P22 = 0: inputs [w; u], outputs [z; y].
+
+    Stable plant, so the stabilising K are the stable K and T = P11 + P12 K. P12 is inner,
+    so inf ‖T‖∞ = dist(P12~ P11, RH∞); P12~ P11 = (s+1)/((s−1)(s+2)) has antistable part
+    (2/3)/(s−1), of Hankel norm (2/3)/(2·1) = 1/3.
+    """
+    T = ct.tf([[[1.0], [1.0, -1.0]], [[1.0], [0.0]]],
+              [[[1.0, 2.0], [1.0, 1.0]], [[1.0], [1.0]]])
+    return tf_to_statespace(T)
+
+
+def test_hankel_bound_closed_form_one_block(monkeypatch):
+    P = one_block_model_matching()
+    assert_regular(P, 1, 1)
+    b = gamma_lower_bound(P, 1, 1)
+    # 1e-9 relative: a 2-state problem, every step (Riccati, Schur, Sylvester, Lyapunov)
+    # is backward stable on well-conditioned data (observed error ~1e-15)
+    assert b["hankel"] == pytest.approx(1 / 3, rel=1e-9)
+    assert b["hankel_reason"] == ""
+    assert b["bound"] == b["hankel"]
+    # the Parrott bounds see nothing here (one-block problem): the RHP zero of P12 is
+    # what limits the performance, and only the Hankel bound captures it
+    assert b["parrott_frequency"] == 0.0 and b["parrott_d"] == 0.0
+    d = hinfsyn(P, 1, 1, method="riccati")
+    assert d.info["lower_bound_hankel"] == pytest.approx(1 / 3, rel=1e-9)
+    assert d.info["bracket"][0] == pytest.approx(1 / 3, rel=1e-9)
+    # gamma_opt is a γ that passed the test, at most gtol (1e-6) above the lower end
+    assert 1 / 3 * (1 - 1e-9) <= d.gamma_opt <= 1 / 3 * (1 + 1e-6)
+    assert d.verified and d.gamma <= d.gamma_target
+    # independently of the bound: the Riccati theorem alone, by bisection from 0, and
+    # the test just above / below 1/3 (±1e-6: far beyond its decision tolerances here)
+    assert _gamma_opt_without_hankel(monkeypatch, P, 1, 1) == pytest.approx(1 / 3, rel=1e-6)
+    assert riccati_feasible(P, 1, 1, (1 + 1e-6) / 3)[0]
+    assert not riccati_feasible(P, 1, 1, (1 - 1e-6) / 3)[0]
+
+
+def test_hankel_closed_form_lmi():
+    # The LMI method (interior point, non-strict LMIs): ~1e-4 relative is what it resolves
+    # on this 2-state problem (observed 5.5e-5); ~0.1 s.
+    d = hinfsyn(one_block_model_matching(), 1, 1, method="lmi")
+    assert d.gamma_opt == pytest.approx(1 / 3, rel=1e-4)
+
+
+@pytest.mark.parametrize("case", [(1006, 10, 4, 2, 3, 2, True, True),
+                                  (1014, 4, 2, 2, 3, 2, True, False),
+                                  (1003, 17, 1, 1, 1, 1, False, True)],
+                         ids=lambda c: f"seed{c[0]}")
+def test_youla_parametrisation_and_inner_factors(case):
+    """T11 + T12 Q T21 = lft(P, lft(J, Q)) for random stable Q (ZDG Thm 12.8 generator,
+    positive feedback), and with the H2 gains T12 = U is inner, T21 = V co-inner."""
+    seed, n, nw, nu, nz, ny, d11, d22 = case
+    nrm = _prepare(random_plant(seed, n, nw, nu, nz, ny, d11=d11, d22=d22), ny, nu)
+    F, L = _h2_gains(nrm)
+    T11, U, V = _youla_blocks(nrm, F, L)
+    assert np.max(np.linalg.eigvals(U[0]).real) < 0
+    assert np.max(np.linalg.eigvals(V[0]).real) < 0
+    w = np.array([0.0, 0.03, 0.7, 2.0, 15.0, 400.0])
+    Fu, Fv = _freq(U, w), _freq(V, w)
+    # inner / co-inner: 1e-9 (Riccati solutions of moderately conditioned problems;
+    # observed ~1e-13)
+    for k in range(len(w)):
+        assert np.allclose(Fu[k].conj().T @ Fu[k], np.eye(nu), rtol=0, atol=1e-9)
+        assert np.allclose(Fv[k] @ Fv[k].conj().T, np.eye(ny), rtol=0, atol=1e-9)
+    A, B2, C2 = nrm.A, nrm.B2, nrm.C2
+    J = statespace(A + B2 @ F + L @ C2, np.hstack([-L, B2]), np.vstack([F, -C2]),
+                   np.block([[np.zeros((nu, ny)), np.eye(nu)],
+                             [np.eye(ny), np.zeros((ny, nu))]]), 0)
+    Pn = nrm.plant_without_d22()
+    rng = np.random.default_rng(seed)
+    F11 = _freq(T11, w)
+    for _ in range(3):
+        Aq = rng.standard_normal((3, 3))
+        Aq -= (np.max(np.linalg.eigvals(Aq).real) + 0.5) * np.eye(3)  # stable Q
+        Qc = statespace(Aq, rng.standard_normal((3, ny)), rng.standard_normal((nu, 3)),
+                        rng.standard_normal((nu, ny)), 0)
+        CL = lft(Pn, lft(J, Qc, ny, nu), ny, nu)
+        Fcl, Fq = frequency_response(CL, w), frequency_response(Qc, w)
+        # 1e-9 relative to the size of the terms (the two sides are different
+        # realisations of the same rational function; observed ~1e-13)
+        for k in range(len(w)):
+            affine = F11[k] + Fu[k] @ Fq[k] @ Fv[k]
+            scale = 1 + np.abs(F11[k]).max() + np.abs(Fu[k] @ Fq[k] @ Fv[k]).max()
+            assert np.abs(Fcl[k] - affine).max() <= 1e-9 * scale
+
+
+# random regular plants with one block (nz = nu, nw = ny), where the bound is exact, and
+# two- and four-block ones; (seed, n, nw, nu, nz, ny, d11, d22). The one-block seeds are
+# chosen with γ_opt well away from 0 (a generic one-block plant whose P12 and P21 have
+# only stable zeros has γ_opt = 0, which the bisection resolves only to ~1e-7 absolute).
+
+HANKEL_RANDOM_CASES = RANDOM_CASES + [
+    (2001, 5, 1, 1, 1, 1, True, False),
+    (2002, 8, 2, 2, 2, 2, False, True),
+    (2003, 6, 3, 1, 2, 2, True, True),
+    (2004, 3, 1, 2, 2, 1, False, False),
+    (2005, 6, 2, 1, 1, 2, True, True),
+]
+
+
+@pytest.mark.parametrize("case", HANKEL_RANDOM_CASES, ids=lambda c: f"seed{c[0]}_n{c[1]}")
+def test_hankel_bound_sound_on_random_plants(case, monkeypatch):
+    seed, n, nw, nu, nz, ny, d11, d22 = case
+    P = random_plant(seed, n, nw, nu, nz, ny, d11=d11, d22=d22)
+    assert_regular(P, ny, nu)
+    b = gamma_lower_bound(P, ny, nu)
+    h = b["hankel"]
+    assert math.isfinite(h) and h > 0 and b["hankel_reason"] == ""
+    assert b["bound"] == max(h, b["parrott_frequency"], b["parrott_d"])
+    # against γ_opt computed without the bound (a γ that passed the Riccati test, so an
+    # upper bound on the true optimum): 1e-6 relative is rounding slack only
+    g = _gamma_opt_without_hankel(monkeypatch, P, ny, nu, gtol=1e-8)
+    assert h <= g * (1 + 1e-6)
+    # and the theorem directly: just below the bound, no γ passes the Riccati test
+    assert not riccati_feasible(P, ny, nu, h * (1 - 1e-6))[0]
+    if nz == nu and nw == ny:
+        # one-block: the bound is the optimum (observed agreement ~5e-9 at gtol 1e-8)
+        assert h == pytest.approx(g, rel=1e-6)
+    # the design uses it and reports it
+    d = hinfsyn_riccati(P, ny, nu)
+    assert d.info["lower_bound_hankel"] == pytest.approx(h, rel=1e-12)
+    assert d.info["bracket"][0] >= h
+    assert d.gamma >= h  # an actual stabilising controller's exact norm
+
+
+def _hankel_problem(name):
+    """Regular problems of problems/: the seed with W2 = 0.1, and the two S&P examples."""
+    folder = PROBLEM_FILES[0].parent
+    if name == "seed_W2=0.1":
+        return load_problem(folder / "hydraulic_actuator.toml").with_params(
+            {"W2.constant": 0.1})
+    return load_problem(folder / f"{name}.toml")
+
+
+@pytest.mark.parametrize("name", ["seed_W2=0.1", "sp_example_2_11_siso",
+                                  "sp_example_3_8_mimo"])
+def test_hankel_bound_sound_on_problem_files(name, monkeypatch):
+    problem = _hankel_problem(name)
+    P, ny, nu = _problem_generalized_plant(problem)
+    assert_regular(P, ny, nu)
+    b = gamma_lower_bound(P, ny, nu)
+    h = b["hankel"]
+    assert math.isfinite(h) and h > 0
+    g = _gamma_opt_without_hankel(monkeypatch, P, ny, nu, gtol=1e-8)
+    assert h <= g * (1 + 1e-6)
+    assert b["bound"] <= g * (1 + 1e-6)
+    assert not riccati_feasible(P, ny, nu, h * (1 - 1e-6))[0]
+    if name == "seed_W2=0.1":
+        assert g == pytest.approx(REF_SEED_W2[0.1], rel=REL_GAMMA)
+
+
+def test_hankel_bound_discrete_plant(monkeypatch):
+    # judged on the bilinear continuous equivalent; one-block SISO, so exact
+    P = ct.c2d(random_plant(1003, 17, 1, 1, 1, 1, d11=False, d22=True), 0.1)
+    h = gamma_lower_bound(P, 1, 1)["hankel"]
+    g = _gamma_opt_without_hankel(monkeypatch, P, 1, 1, gtol=1e-8)
+    assert h <= g * (1 + 1e-6)
+    assert h == pytest.approx(g, rel=1e-6)
+
+
+def test_hankel_bound_singular_seed_is_nan_and_bound_sound():
+    b = gamma_lower_bound(seed_plant(None), 1, 1)
+    assert math.isnan(b["hankel"]) and "singular" in b["hankel_reason"]
+    assert math.isnan(b["parrott_d"])
+    # known infimum of the singular seed (tests/test_lmi.py::test_singular_seed_infimum:
+    # 0.65727394 by an independent regular formulation)
+    assert 0 < b["bound"] <= 0.6572738
+    assert b["bound"] == b["parrott_frequency"]
+
+
+def test_hankel_bound_static_plant():
+    P = statespace(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)),
+                   [[0.5, 1.0], [0.3, 2.0]])
+    b = gamma_lower_bound(P, 1, 1)
+    assert b["hankel"] == 0.0  # a constant G has no antistable part
+
+
+def test_hankel_bound_guards_give_nan_not_a_number(monkeypatch):
+    """When a precondition of the bound fails it is nan (not available), never a value;
+    the other bounds and the design are unaffected."""
+    P = random_plant(1027, 2, 3, 2, 2, 1, d11=False, d22=True)  # open-loop unstable
+    ref = gamma_lower_bound(P, 1, 2)
+    with monkeypatch.context() as m:
+        m.setattr(riccati_module, "INNER_TOL", -1.0)  # no residual passes
+        b = gamma_lower_bound(P, 1, 2)
+        assert math.isnan(b["hankel"]) and "residual" in b["hankel_reason"]
+        assert b["bound"] == max(ref["parrott_frequency"], ref["parrott_d"])
+        d = hinfsyn_riccati(P, 1, 2)
+        assert math.isnan(d.info["lower_bound_hankel"]) and d.verified
+        assert "residual" in d.info["lower_bound_hankel_reason"]
+    with monkeypatch.context() as m:
+        # gains that do not stabilise (F = 0, L = 0 on a plant with an unstable A)
+        nrm = _prepare(P, 1, 2)
+        assert np.max(np.linalg.eigvals(nrm.A).real) > 0
+        m.setattr(riccati_module, "_h2_solutions", lambda nrm: (
+            np.zeros((nrm.n, nrm.n)), np.zeros((nrm.n, nrm.n)),
+            np.zeros((nrm.m2, nrm.n)), np.zeros((nrm.n, nrm.p2))))
+        b = gamma_lower_bound(P, 1, 2)
+        assert math.isnan(b["hankel"]) and "not stable" in b["hankel_reason"]
+    with monkeypatch.context() as m:
+        m.setattr(riccati_module, "_h2_solutions", lambda nrm: None)
+        b = gamma_lower_bound(P, 1, 2)
+        assert math.isnan(b["hankel"]) and "failed" in b["hankel_reason"]

@@ -42,11 +42,13 @@ each undone on the controller in reverse order:
    ``Y∞ ⪰ 0``, (iv) ``ρ(X∞Y∞) < γ²``. ``Ric`` is computed from the stable invariant
    subspace of the Hamiltonian by an ordered real Schur form, ``X = X2 X1⁻¹``, with the
    numerical decisions below.
-7. *γ bracket and bisection*: the lower end is the larger of the ``D11`` (Parrott) bound
-   (i) and a frequency-wise Parrott bound (:func:`gamma_lower_bound`, valid for
-   singular problems too); the upper end is
-   the exact closed-loop norm of a stabilising (H2/LQG) controller, doubled (at most
-   ``_MAX_DOUBLINGS`` times) until the test passes. Bisection (geometric mean) then runs
+7. *γ bracket and bisection*: the lower end is the largest of the ``D11`` (Parrott)
+   bound (i), a frequency-wise Parrott bound (valid for singular problems too) and the
+   Nehari (Hankel-norm) bound ``dist(U~ T11 V~, RH∞)`` of the Youla parametrisation
+   around the H2 gains (U inner, V co-inner; exact for one-block problems, ``nan`` —
+   not used — when it cannot be computed reliably), see :func:`gamma_lower_bound`. The
+   upper end is the exact closed-loop norm of a stabilising (H2/LQG) controller, doubled
+   (at most ``_MAX_DOUBLINGS`` times) until the test passes. Bisection (geometric mean) then runs
    until ``hi − lo ≤ gtol·hi``, at most ``max_iter`` steps (:class:`SolverError` beyond).
    ``gamma_opt`` is the smallest γ that passed, ``gamma_opt_accuracy = hi − lo``.
 8. *Controller*: the central controller of [ZDG96, Thm 17.1] at
@@ -81,6 +83,11 @@ Numerical decisions (stated tolerances)
   accurate (the delivered controller is still verified).
 * Frequencies where ``jωI − A`` has condition number above 1e12 (a pole on the axis) are
   skipped by the frequency-wise lower bound.
+* The Hankel (Nehari) lower bound is ``nan`` (not used) unless the H2 Riccati residuals,
+  relative to the size of their terms, are at most ``INNER_TOL = 1e-9`` (the Youla
+  factors are then inner / co-inner to that accuracy; observed ≤ 1e-12 on the problem
+  files and ~1e-16 on random plants), ``A + B2F2`` and ``A + L2C2`` are stable, and no
+  eigenvalue of the realisation of ``U~ T11 V~`` is within ``1e-9·(1 + |λ|)`` of the axis.
 
 Regularisation
 --------------
@@ -101,6 +108,11 @@ References
 [GD88] K. Glover and J. C. Doyle, "State-space formulae for all stabilizing controllers
 that satisfy an H∞-norm bound and relations to risk sensitivity", Systems & Control
 Letters 11 (1988) 167–172.
+[Neh57] Z. Nehari, "On bounded bilinear forms", Annals of Mathematics 65 (1957) 153–162.
+[Fra87] B. A. Francis, *A Course in H∞ Control Theory*, Lecture Notes in Control and
+Information Sciences 88, Springer, 1987.
+[Glo84] K. Glover, "All optimal Hankel-norm approximations of linear multivariable systems
+and their L∞-error bounds", Int. J. Control 39 (1984) 1115–1193.
 [SLC89] M. G. Safonov, D. J. N. Limebeer and R. Y. Chiang, "Simplifying the H∞ theory via
 loop-shifting, matrix-pencil and descriptor concepts", Int. J. Control 50 (1989)
 2467–2488.
@@ -150,6 +162,7 @@ __all__ = [
     "AXIS_TOL",
     "X1_COND_MAX",
     "PSD_TOL",
+    "INNER_TOL",
 ]
 
 #: relative distance from the imaginary axis below which a Hamiltonian eigenvalue is on it
@@ -158,6 +171,8 @@ AXIS_TOL = 1e-8
 X1_COND_MAX = 1e12
 #: relative tolerance of the ``X ⪰ 0`` decision (scaled up with cond(X1), see module doc)
 PSD_TOL = 1e-8
+#: relative H2 Riccati residual above which the Hankel bound is not used (U, V not inner)
+INNER_TOL = 1e-9
 #: cap on the doublings of the upper end of the γ bracket
 _MAX_DOUBLINGS = 60
 _EPS = float(np.finfo(float).eps)
@@ -505,12 +520,13 @@ def _frequency_parrott_bound(b: PlantBlocks, npoints: int = 200) -> tuple[float,
     return best, w_best
 
 
-def gamma_lower_bound(P, nmeas: int, ncon: int) -> dict[str, float]:
+def gamma_lower_bound(P, nmeas: int, ncon: int) -> dict[str, Any]:
     """Sound lower bounds on the H∞ infimum over stabilising controllers.
 
-    Valid for regular and singular problems alike (it needs no assumption beyond a
-    finite frequency response; a discrete plant is judged on its bilinear continuous
-    equivalent, which has the same closed-loop norms).
+    The frequency-wise bound is valid for regular and singular problems alike (it needs
+    no assumption beyond a finite frequency response); the other two need a regular
+    problem. A discrete plant is judged on its bilinear continuous equivalent, which has
+    the same closed-loop norms.
 
     Returns
     -------
@@ -519,22 +535,37 @@ def gamma_lower_bound(P, nmeas: int, ncon: int) -> dict[str, float]:
         on a logarithmic grid of 200 points spanning the plant's pole magnitudes ×/÷ 100,
         the imaginary parts of the poles, and ω = ∞; ``"frequency"``: where it was
         attained (rad/s of the continuous equivalent, ``inf`` for ω = ∞);
-        ``"parrott_d"``: condition (i) of the γ test (``nan`` for a singular problem, where
-        the normalisation it needs does not exist); ``"bound"``: the larger one.
+        ``"parrott_d"``: condition (i) of the γ test; ``"hankel"``: the Nehari (Hankel
+        norm) bound of :func:`_hankel_bound`; ``"hankel_reason"``: why it is ``nan``
+        (``""`` when available); ``"bound"``: the largest available one. ``parrott_d``
+        and ``hankel`` are ``nan`` for a singular problem (the normalisation they need
+        does not exist); ``hankel`` is also ``nan`` when it cannot be computed reliably.
 
-    Hankel-type bounds (they need inner–outer factorisations) are not implemented; in the
-    γ iteration every γ the Riccati test rejects raises the lower end instead, which the
-    theorem makes a valid lower bound.
+    The Hankel bound: with the H2-optimal gains, the Youla parametrisation of all
+    stabilising controllers gives closed loops ``T11 + U Q V`` (Q ∈ RH∞) with U inner
+    and V co-inner, so ``‖T‖∞ ≥ dist(U~ T11 V~, RH∞)``, which by Nehari's theorem is the
+    Hankel norm of the antistable part of ``U~ T11 V~`` (Nehari [Neh57]; Francis [Fra87];
+    [ZDG96, Chs. 8, 12, 14]; Glover [Glo84]; references in the module docstring). It is
+    exact for one-block problems (``dim z = dim u`` and ``dim w = dim y``) and captures
+    the effect of right-half-plane zeros and unstable poles that the frequency-wise bound
+    misses.
     """
     P = as_statespace(P, name="P")
     b = partition(_continuous_equivalent(P), nmeas, ncon)
     f, w = _frequency_parrott_bound(b)
     try:
-        d = _parrott_d_bound(_prepare(P, nmeas, ncon))
+        nrm = _prepare(P, nmeas, ncon)
     except AssumptionError:
-        d = math.nan
-    bound = f if math.isnan(d) else max(d, f)
-    return {"parrott_d": d, "parrott_frequency": f, "frequency": w, "bound": bound}
+        nrm = None
+    if nrm is None:
+        d, h, why = math.nan, math.nan, "singular problem (an assumption of the Riccati " \
+            "method fails)"
+    else:
+        d = _parrott_d_bound(nrm)
+        h, why = _hankel_bound(nrm)
+    bound = max(v for v in (f, d, h) if not math.isnan(v))
+    return {"parrott_d": d, "parrott_frequency": f, "frequency": w, "hankel": h,
+            "hankel_reason": why, "bound": bound}
 
 
 # ---------------------------------------------------------------------------------------
@@ -711,12 +742,12 @@ def _central_controller(nrm: _Normalized, t: _Test):
     return AK, Bh1, CK, Dh11, cond_E
 
 
-def _h2_controller(nrm: _Normalized):
-    """Stabilising H2 (LQG) controller of the normalised plant with D22 = 0, or None."""
+def _h2_solutions(nrm: _Normalized):
+    """``(X2, Y2, F2, L2)`` of :func:`_h2_gains`, or None if a Riccati solve fails."""
     n, m11, p11 = nrm.n, nrm.m1 - nrm.p2, nrm.p1 - nrm.m2
     if n == 0:
-        return np.zeros((0, 0)), np.zeros((0, nrm.p2)), np.zeros((nrm.m2, 0)), np.zeros(
-            (nrm.m2, nrm.p2))
+        return np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((nrm.m2, 0)), np.zeros(
+            (0, nrm.p2))
     try:
         X2 = sla.solve_continuous_are(nrm.A, nrm.B2, nrm.C1.T @ nrm.C1, np.eye(nrm.m2),
                                       s=nrm.C1[p11:].T)
@@ -726,8 +757,171 @@ def _h2_controller(nrm: _Normalized):
         return None
     F2 = -(nrm.B2.T @ X2 + nrm.C1[p11:])
     L2 = -(Y2 @ nrm.C2.T + nrm.B1[:, m11:])
+    return X2, Y2, F2, L2
+
+
+def _h2_gains(nrm: _Normalized):
+    """H2-optimal state-feedback and filter gains ``(F2, L2)`` of the normalised plant.
+
+    With ``D12 = [0; I]`` and ``D21 = [0, I]`` ([ZDG96, Ch. 14])::
+
+        F2 = −(B2ᵀX2 + D12ᵀC1),   L2 = −(Y2C2ᵀ + B1D21ᵀ),
+
+    ``X2``, ``Y2`` the stabilising solutions of the H2 Riccati equations (with cross
+    terms), so that ``A + B2F2`` and ``A + L2C2`` are stable. None if either solve fails.
+    """
+    sol = _h2_solutions(nrm)
+    return None if sol is None else sol[2:]
+
+
+def _h2_controller(nrm: _Normalized):
+    """Stabilising H2 (LQG) controller of the normalised plant with D22 = 0, or None."""
+    gains = _h2_gains(nrm)
+    if gains is None:
+        return None
+    F2, L2 = gains
     AK = nrm.A + nrm.B2 @ F2 + L2 @ nrm.C2
     return AK, -L2, F2, np.zeros((nrm.m2, nrm.p2))
+
+
+# ---------------------------------------------------------------------------------------
+# Hankel (Nehari) lower bound
+# ---------------------------------------------------------------------------------------
+def _youla_blocks(nrm: _Normalized, F: np.ndarray, L: np.ndarray):
+    """``(T11, T12, T21)`` as ``(A, B, C, D)`` tuples: the closed loops are affine in Q.
+
+    For the normalised plant with ``D22 = 0`` and gains with ``A + B2F``, ``A + LC2``
+    stable, the stabilising controllers (``u = K y``) are ``K = lft(J, Q)``, Q ∈ RH∞, with
+    the Youla generator ([ZDG96, Thm 12.8]; ``F_l`` there is this positive-feedback lft)::
+
+        J = [[A + B2F + LC2, −L, B2], [F, 0, I], [−C2, I, 0]],
+
+    and then ``lft(P, K) = T11 + T12 Q T21`` ([ZDG96, Ch. 12]) with (state ``[x; e]``,
+    ``e = x − x̂``, for T11 = lft(P, lft(J, 0)))::
+
+        T11 = [[A + B2F, −B2F, B1], [0, A + LC2, B1 + LD21], [C1 + D12F, −D12F, D11]]
+        T12 = (A + B2F, B2, C1 + D12F, D12),   T21 = (A + LC2, B1 + LD21, C2, D21).
+    """
+    A, B1, B2, C1, C2 = nrm.A, nrm.B1, nrm.B2, nrm.C1, nrm.C2
+    D11, D12, D21 = nrm.D11, nrm.D12, nrm.D21
+    n = nrm.n
+    AF = A + B2 @ F
+    AL = A + L @ C2
+    BL = B1 + L @ D21
+    CF = C1 + D12 @ F
+    T11 = (
+        np.block([[AF, -B2 @ F], [np.zeros((n, n)), AL]]),
+        np.vstack([B1, BL]),
+        np.hstack([CF, -D12 @ F]),
+        D11,
+    )
+    T12 = (AF, B2, CF, D12)
+    T21 = (AL, BL, C2, D21)
+    return T11, T12, T21
+
+
+def _series(G1, G2):
+    """Realisation of the product ``G1·G2`` (``G2`` acts first) of ``(A, B, C, D)`` tuples."""
+    A1, B1, C1, D1 = G1
+    A2, B2, C2, D2 = G2
+    A = np.block([[A1, B1 @ C2], [np.zeros((A2.shape[0], A1.shape[0])), A2]])
+    B = np.vstack([B1 @ D2, B2])
+    C = np.hstack([C1, D1 @ C2])
+    return A, B, C, D1 @ D2
+
+
+def _adjoint(G):
+    """Realisation of ``G~(s) = G(−s)ᵀ``: ``(−Aᵀ, Cᵀ, −Bᵀ, Dᵀ)``."""
+    A, B, C, D = G
+    return -A.T, C.T, -B.T, D.T
+
+
+def _hankel_bound(nrm: _Normalized) -> tuple[float, str]:
+    """Nehari lower bound on γ_opt of the (regular) normalised problem: ``(value, reason)``.
+
+    With the H2 gains ``F2``, ``L2`` (:func:`_h2_gains`) and ``D12ᵀD12 = I``,
+    ``D21D21ᵀ = I``, the factors of :func:`_youla_blocks` are ``U = T12`` inner and
+    ``V = T21`` co-inner ([ZDG96, Ch. 14]; checked numerically in the tests). For every
+    stabilising K, since ``σ̄(U(jω)ᴴ) ≤ 1`` and ``σ̄(V(jω)ᴴ) ≤ 1``::
+
+        ‖T11 + U Q V‖∞ ≥ ‖U~ (T11 + U Q V) V~‖∞ = ‖G + Q‖∞ ≥ dist(G, RH∞),
+        G = U~ T11 V~ ∈ RL∞,
+
+    and by Nehari's theorem ([Neh57]; [Fra87]; [ZDG96, Ch. 8]; [Glo84])
+    ``dist(G, RH∞) = ‖Γ_{G₋}‖``, the Hankel norm of the antistable part ``G₋`` of G. The
+    bound is exact for one-block problems (U and V square, i.e. ``p1 = m2`` and
+    ``m1 = p2``), where ``U~`` and ``V~`` are unitary on the axis.
+
+    Computation: G is realised as a product (4n states), split by an ordered real Schur
+    form and a Sylvester equation into its stable and antistable parts; with
+    ``(A₋, B₋, C₋)`` the latter, ``P = lyap(A₋, B₋B₋ᵀ)`` (``A₋P + PA₋ᵀ = B₋B₋ᵀ``),
+    ``Q = lyap(A₋ᵀ, C₋ᵀC₋)`` and the bound is ``sqrt(λmax(PQ))``. ``nan`` (with the
+    reason) when it is not available: H2 Riccati failure or relative residual above
+    ``INNER_TOL`` (factors not inner to working accuracy), ``A + B2F2`` or ``A + L2C2``
+    not stable, an eigenvalue of the realisation of G within ``1e-9·(1 + |λ|)`` of the
+    axis (the split is then meaningless), or a linear-algebra failure — never a number
+    that might not be a lower bound.
+    """
+    if nrm.n == 0:
+        return 0.0, ""  # G is a constant matrix: no antistable part
+    sol = _h2_solutions(nrm)
+    if sol is None:
+        return math.nan, "H2 Riccati equation failed"
+    X2, Y2, F2, L2 = sol
+    try:
+        T11, U, V = _youla_blocks(nrm, F2, L2)
+        for name, M in (("A + B2 F2", U[0]), ("A + L2 C2", V[0])):
+            if not np.max(np.linalg.eigvals(M).real) < 0:
+                return math.nan, f"{name} is not stable"
+        # U inner ⇔ (with D12ᵀD12 = I and D12ᵀCU + B2ᵀX2 = 0, true by the definition of
+        # F2) AUᵀX2 + X2AU + CUᵀCU = 0, which is the H2 Riccati equation; dually for V
+        # (Vᵀ inner: AV Y2 + Y2 AVᵀ + BV BVᵀ = 0) [ZDG96, Ch. 13, inner functions]. Their
+        # residuals, relative to the size of the terms that were added, say how inner the
+        # factors are: above INNER_TOL the bound is not trusted.
+        nrm2 = np.linalg.norm
+        checks = (
+            ("X2", U[0].T @ X2 + X2 @ U[0] + U[2].T @ U[2],
+             2.0 * (nrm2(nrm.A, 2) + nrm2(nrm.B2, 2) * nrm2(F2, 2)) * nrm2(X2, 2)
+             + (nrm2(nrm.C1, 2) + nrm2(F2, 2)) ** 2),
+            ("Y2", V[0] @ Y2 + Y2 @ V[0].T + V[1] @ V[1].T,
+             2.0 * (nrm2(nrm.A, 2) + nrm2(L2, 2) * nrm2(nrm.C2, 2)) * nrm2(Y2, 2)
+             + (nrm2(nrm.B1, 2) + nrm2(L2, 2)) ** 2),
+        )
+        for name, res, scale in checks:
+            rel = float(nrm2(res, 2) / scale) if scale > 0 else 0.0
+            if not rel <= INNER_TOL:
+                return math.nan, (f"H2 Riccati residual ({name}) {rel:.2g} > {INNER_TOL:g}: "
+                                  "the Youla factors are not inner to working accuracy")
+        Ag, Bg, Cg, _ = _series(_series(_adjoint(U), T11), _adjoint(V))
+        if not (np.all(np.isfinite(Ag)) and np.all(np.isfinite(Bg))
+                and np.all(np.isfinite(Cg))):
+            return math.nan, "non-finite realisation of G"
+        T, Z, sdim = sla.schur(Ag, output="real", sort="lhp")
+        lam = np.linalg.eigvals(T)
+        if np.any(np.abs(lam.real) <= 1e-9 * (1.0 + np.abs(lam))):
+            return math.nan, "G has (numerically) imaginary-axis eigenvalues"
+        Bt = Z.T @ Bg
+        Ct = Cg @ Z
+        k = sdim
+        if k == Ag.shape[0]:
+            return 0.0, ""  # no antistable part (not expected: U~, V~ are antistable)
+        A11, A12, A22 = T[:k, :k], T[:k, k:], T[k:, k:]
+        # A11 X − X A22 + A12 = 0 decouples: antistable part (A22, B̃2, C̃1 X + C̃2)
+        X = sla.solve_sylvester(A11, -A22, -A12) if k else np.zeros((0, A22.shape[0]))
+        Bm = Bt[k:]
+        Cm = Ct[:, :k] @ X + Ct[:, k:]
+        if not (np.all(np.isfinite(X)) and np.all(np.isfinite(Cm))):
+            return math.nan, "stable/antistable split failed (Sylvester equation)"
+        Pc = sla.solve_continuous_lyapunov(A22, Bm @ Bm.T)
+        Qo = sla.solve_continuous_lyapunov(A22.T, Cm.T @ Cm)
+        Pc = 0.5 * (Pc + Pc.T)
+        Qo = 0.5 * (Qo + Qo.T)
+        ev = np.linalg.eigvals(Pc @ Qo)
+    except (ValueError, np.linalg.LinAlgError, sla.LinAlgError) as err:
+        return math.nan, f"linear algebra failed ({err})"
+    if not np.all(np.isfinite(ev)):
+        return math.nan, "non-finite Gramians"
+    return float(math.sqrt(max(float(np.max(ev.real)), 0.0))), ""
 
 
 def _undo(nrm: _Normalized, AK, BK, CK, DK) -> ct.StateSpace:
@@ -771,7 +965,8 @@ def _gamma_opt(nrm: _Normalized, gtol: float, max_iter: int) -> dict[str, Any]:
     """Step 7: bracket and bisection. Returns the figures and the test at γ_opt."""
     d_bound = _parrott_d_bound(nrm)
     f_bound, f_freq = _frequency_parrott_bound(nrm.blocks())
-    lo = max(d_bound, f_bound)
+    h_bound, h_reason = _hankel_bound(nrm)
+    lo = max(d_bound, f_bound, 0.0 if math.isnan(h_bound) else h_bound)
     # upper end: a stabilising controller's exact closed-loop norm
     ub_source = "H2 controller"
     gamma_h2 = math.inf
@@ -833,6 +1028,8 @@ def _gamma_opt(nrm: _Normalized, gtol: float, max_iter: int) -> dict[str, Any]:
         "lower_bound_parrott_d": d_bound,
         "lower_bound_parrott_frequency": f_bound,
         "lower_bound_frequency": f_freq,
+        "lower_bound_hankel": h_bound,
+        "lower_bound_hankel_reason": h_reason,
         "upper_bound_source": ub_source,
         "upper_bound_h2_norm": gamma_h2,
     }
@@ -881,10 +1078,12 @@ def hinfsyn_riccati(
         (``hi − lo``), ``gamma_target``; ``gamma`` the exact closed-loop norm on P.
         ``info``: ``status``, ``solver``, ``compile_time`` (assumption checks, transforms
         and bounds), ``solve_time`` (γ iteration and controller), ``iterations``,
-        ``bracket``, the lower bounds, ``upper_bound_source``, ``rho`` (ρ(X∞Y∞) at the
-        target), ``cond_Z``, conditioning of the normalisation, ``regularized`` and
-        ``note``. ``certificate``: ``X``, ``Y`` at the target (states of the normalised,
-        balanced continuous plant), ``gamma``.
+        ``bracket``, the lower bounds (``lower_bound_parrott_d``,
+        ``lower_bound_parrott_frequency``, ``lower_bound_hankel``; the latter ``nan`` when
+        not available, ``lower_bound_hankel_reason`` says why), ``upper_bound_source``,
+        ``rho`` (ρ(X∞Y∞) at the target), ``cond_Z``, conditioning of the normalisation,
+        ``regularized`` and ``note``. ``certificate``: ``X``, ``Y`` at the target (states
+        of the normalised, balanced continuous plant), ``gamma``.
 
     Raises
     ------
@@ -967,6 +1166,8 @@ def hinfsyn_riccati(
         "bracket": g["bracket"],
         "lower_bound_parrott_d": g["lower_bound_parrott_d"],
         "lower_bound_parrott_frequency": g["lower_bound_parrott_frequency"],
+        "lower_bound_hankel": g["lower_bound_hankel"],
+        "lower_bound_hankel_reason": g["lower_bound_hankel_reason"],
         "upper_bound_source": g["upper_bound_source"],
         "upper_bound_h2_norm": g["upper_bound_h2_norm"],
         "rho": t_target.rho,
