@@ -75,9 +75,9 @@ def test_usage_errors_exit(argv):
 
 
 def test_warnings_become_notes_after_the_output(capsys):
-    # the singular seed cannot be designed at exactly 1 % backoff: the LMI method warns,
-    # and the CLI reports it once as a note on stderr rather than mid-output
-    assert main(["design", SEED]) == 0
+    # the singular seed cannot be designed at 0.1 % backoff: the LMI method warns, and the
+    # CLI reports it once as a note on stderr rather than mid-output
+    assert main(["design", SEED, "--backoff", "0.001"]) == 0
     captured = capsys.readouterr()
     assert "gamma (exact H∞ norm)" in captured.out
     notes = [line for line in captured.err.splitlines() if line.startswith("lmi-gimc: note:")]

@@ -213,10 +213,11 @@ def test_singular_seed_infimum():
 def test_singular_seed_controller():
     """A verified, stable controller; the backoff actually reached is reported.
 
-    At 1 % backoff the near-optimal controllers of this problem need poles near 1e5 rad/s
+    At 1 % backoff the near-optimal controllers of this problem need poles near 5e4 rad/s
     (W1 = 100 at DC forces |1 − T| ≲ 0.0066 at low frequency while T = G_N Q has to roll
-    off with relative degree 3); the reconstruction reaches about 1.2 % (measured 1.15 %)
-    and says so.
+    off with relative degree 3); the reconstruction reaches the 1 % asked (measured: 1 %,
+    three homotopy steps, fastest pole 4.7e4 rad/s); if a level cannot be reached the
+    lowest verified one is delivered with a warning (checked below with backoff 1e-3).
     """
     P = seed_plant(None)
     with warnings.catch_warnings(record=True) as caught:
@@ -227,13 +228,23 @@ def test_singular_seed_controller():
     assert d.gamma_target == pytest.approx((1 + achieved) * d.gamma_opt, rel=1e-12)
     if achieved > 0.01 * (1 + 1e-9):
         assert any("backoff" in str(w.message) for w in caught)
-    assert achieved <= 0.05  # the fallback stays close (measured 0.0115)
+    # 1 % is reached on this machine; the bound leaves room for a fallback one homotopy
+    # step away on another BLAS (the fallback path itself is tested with backoff 1e-3)
+    assert achieved <= 0.015
     assert d.fastest_controller_pole > 1e3  # the physics above: fast poles are needed
     # an explicit, reachable backoff is met without fallback
     d5 = hinfsyn_lmi(P, 1, 1, backoff=0.05)
     _check_design(d5, backoff=0.05)
     assert d5.gamma <= 1.05 * d5.gamma_opt * (1 + VERIFY_RTOL)
     assert d5.info["backoff_achieved"] == pytest.approx(0.05, rel=1e-9)
+    # 0.1 % is out of numerical reach here: the lowest verified level is delivered, with
+    # a warning naming the backoff (measured: 0.98 %)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        d3 = hinfsyn_lmi(P, 1, 1, backoff=1e-3)
+    _check_design(d3, backoff=d3.info["backoff_achieved"])
+    assert d3.info["backoff_achieved"] > 1e-3
+    assert any("backoff" in str(w.message) for w in caught)
 
 
 def test_singular_seed_regularisation_limit():

@@ -56,10 +56,17 @@ The delivered controller (conditioning)
 ---------------------------------------
 Near ``γ_opt`` the controllers have poles running off to infinity, so the controller is
 designed at ``γ_b = (1 + backoff)·γ_opt`` (default backoff 0.01) or at an explicit
-``gamma=``. It is reached by a homotopy in γ from ``2·γ_opt`` down to ``γ_b`` (steps
-×0.35 in ``γ/γ_opt − 1``, shortened after a failure), each step solved in the coordinates
-of the previous solution, and each step's controller verified independently (closed loop
-stable, exact norm ≤ level). ``z`` is scaled by ``1/γ_opt`` for this stage. Two routes:
+``gamma=``. It is reached by a short homotopy in γ (:func:`_homotopy`): a first level ten
+times further from γ_opt (``e = γ/γ_opt − 1 = 10·backoff``, at most 1), then steps ×0.1 in
+``e`` (×0.2 for singular problems, whose limit form has elimination levels), shortened
+after a failure. Each step is solved in the coordinates of the previous solution, with a
+trust region there that bounds the controller gain, and each step's controller is verified
+independently (closed loop stable, exact norm ≤ level); it is designed for
+``(1 − 1e-4)·level`` so that the solver's tolerance and the accuracy of the exact norm on a
+stiff closed loop (fast controller poles: ~1e-5) cannot push it over. On the regular
+problems of problems/ this takes two steps; a direct step at the target is cheaper still
+but returns controllers with poles 10–1000× faster (measured), which is what the first
+step avoids. ``z`` is scaled by ``1/γ_opt`` for this stage. Two routes:
 
 * *Full information + exact estimator* (disturbance feedforward plants): the LMI in
   ``(R, W = F R, L)`` of ``u = F x + L w``, minimising a bound on ``‖[W, L]‖`` with the
@@ -78,11 +85,12 @@ stable, exact norm ≤ level). ``z`` is scaled by ``1/γ_opt`` for this stage. T
   (``σ − 1/σ > reduced_order_tol·max(1, max(σ − 1/σ))``), at the level; ``‖Ω‖ ≤ τ``
   bounds the fastest pole.
 
-If the requested ``γ_b`` cannot be reached numerically (the singular seed problem needs
-controller poles near 1e5 rad/s at 1 % backoff), the controller of the lowest verified
-level is returned with a :class:`UserWarning` and ``info["backoff_achieved"]``; with an
-explicit ``gamma=`` this raises :class:`InfeasibleError` instead. ``design.gamma_target``
-is always the level the delivered controller was verified against.
+If the requested ``γ_b`` cannot be reached numerically (the singular seed problem's
+controller at 1 % backoff already has a pole near 5e4 rad/s; at 0.1 % it is out of reach),
+the controller of the lowest verified level is returned with a :class:`UserWarning` and
+``info["backoff_achieved"]``; with an explicit ``gamma=`` this raises
+:class:`InfeasibleError` instead. ``design.gamma_target`` is always the level the delivered
+controller was verified against.
 
 Scaling
 -------
@@ -820,22 +828,31 @@ def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_ca
 # the delivered controller: γ-homotopy from a generous level down to γ_b
 # ----------------------------------------------------------------------------------------
 def _affine(fun, nvar: int) -> tuple[np.ndarray, np.ndarray]:
-    """``fun(x)`` affine and symmetric-valued -> (constant, coefficients (nvar, m, m))."""
-    M0 = fun(np.zeros(nvar))
-    Mk = np.empty((nvar,) + M0.shape)
-    e = np.zeros(nvar)
-    for k in range(nvar):
-        e[k] = 1.0
-        Mk[k] = fun(e) - M0
-        e[k] = 0.0
-    return M0, Mk
+    """``fun`` affine and symmetric-valued -> (constant, coefficients (nvar, m, m)).
+
+    ``fun`` takes a batch of decision vectors ``X`` (shape ``(K, nvar)``) and returns the
+    batch of matrices ``(K, m, m)``; it is evaluated once, at ``0`` and at the unit vectors.
+    """
+    out = fun(np.vstack([np.zeros((1, nvar)), np.eye(nvar)]))
+    return out[0], out[1:] - out[0][None]
 
 
 def _sym_from(x: np.ndarray, r: int) -> np.ndarray:
-    """Symmetric r × r matrix from its upper-triangle entries (row by row)."""
-    M = np.zeros((r, r))
-    M[np.triu_indices(r)] = x
-    return M + np.triu(M, 1).T
+    """Symmetric r × r matrices from their upper-triangle entries (row by row); ``x`` is
+    ``(..., r(r+1)/2)``, the result ``(..., r, r)``."""
+    iu = np.triu_indices(r)
+    M = np.zeros(x.shape[:-1] + (r, r))
+    M[..., iu[0], iu[1]] = x
+    M[..., iu[1], iu[0]] = x
+    return M
+
+
+def _bblock(rows: list[list[np.ndarray]], batch: int) -> np.ndarray:
+    """``np.block`` for a batch: every block is ``(batch, r, c)`` or a constant ``(r, c)``."""
+    def full(M):
+        return np.broadcast_to(M, (batch,) + M.shape[-2:])
+    return np.concatenate([np.concatenate([full(M) for M in row], axis=-1) for row in rows],
+                          axis=-2)
 
 
 def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver: str,
@@ -862,26 +879,32 @@ def _fi_step(b: PlantBlocks, gamma: float, G: np.ndarray, rho: float, discrete: 
     nW, nL = nu * n, nu * nw
     nvar = nR + nW + nL + 1
 
-    def unpack(x):
-        return (_sym_from(x[:nR], n), x[nR:nR + nW].reshape(nu, n),
-                x[nR + nW:nR + nW + nL].reshape(nu, nw), x[-1])
+    def unpack(x):  # x: (K, nvar) -> batches of R, W, L, t
+        k = x.shape[0]
+        return (_sym_from(x[:, :nR], n), x[:, nR:nR + nW].reshape(k, nu, n),
+                x[:, nR + nW:nR + nW + nL].reshape(k, nu, nw), x[:, -1])
+
+    def T(M):
+        return M.transpose(0, 2, 1)
 
     def brl(x):
         R, W, L, _ = unpack(x)
+        k = x.shape[0]
         AR = h.A @ R + h.B2 @ W
         CR = h.C1 @ R + h.D12 @ W
         Bc = h.B1 + h.B2 @ L
         Dc = h.D11 + h.D12 @ L
+        gw, gz = gamma * np.eye(nw), gamma * np.eye(nz)
         if discrete:
             Z = np.zeros
-            M = np.block([[-R, AR, Bc, Z((n, nz))],
-                          [AR.T, -R, Z((n, nw)), CR.T],
-                          [Bc.T, Z((nw, n)), -gamma * np.eye(nw), Dc.T],
-                          [Z((nz, n)), CR, Dc, -gamma * np.eye(nz)]])
+            M = _bblock([[-R, AR, Bc, Z((n, nz))],
+                         [T(AR), -R, Z((n, nw)), T(CR)],
+                         [T(Bc), Z((nw, n)), -gw, T(Dc)],
+                         [Z((nz, n)), CR, Dc, -gz]], k)
         else:
-            M = np.block([[AR + AR.T, CR.T, Bc],
-                          [CR, -gamma * np.eye(nz), Dc],
-                          [Bc.T, Dc.T, -gamma * np.eye(nw)]])
+            M = _bblock([[AR + T(AR), T(CR), Bc],
+                         [CR, -gz, Dc],
+                         [T(Bc), T(Dc), -gw]], k)
         return -M
 
     def trust(x):
@@ -889,15 +912,16 @@ def _fi_step(b: PlantBlocks, gamma: float, G: np.ndarray, rho: float, discrete: 
 
     def norm(x):
         _, W, L, t = unpack(x)
-        WL = np.hstack([W, L])
-        return np.block([[t * np.eye(nu), WL], [WL.T, t * np.eye(n + nw)]])
+        WL = np.concatenate([W, L], axis=-1)
+        tI = t[:, None, None]
+        return _bblock([[tI * np.eye(nu), WL], [T(WL), tI * np.eye(n + nw)]], x.shape[0])
 
     M0, Mk = _affine(brl, nvar)
     blocks = [(M0 - _margin(eps, M0) * np.eye(M0.shape[0]), Mk), _affine(trust, nvar),
               _affine(norm, nvar)]
     res = _solve_affine(blocks, nvar, solver, options, use_cache)
     if res["x"] is not None:
-        R, W, L, t = unpack(res["x"])
+        R, W, L, t = (v[0] for v in unpack(res["x"][None]))
         F = np.linalg.solve(R, W.T).T  # F̂ = Ŵ R̂^{-1}
         res.update(R=G @ R @ G.T, F=F @ np.linalg.inv(G), L=L, tau=float(t), Rhat=R)
     return res
@@ -1109,14 +1133,26 @@ def _transpose(b: PlantBlocks) -> PlantBlocks:
                        b.D22.T, b.dt)
 
 
-def _homotopy(step, gamma_opt: float, gamma_b: float, *, e0: float, ratio: float = 0.35,
-              max_steps: int = 24) -> tuple[dict[str, Any] | None, list[dict[str, Any]]]:
-    """Walk γ = (1 + e)·γ_opt from ``e0`` down to ``γ_b``; ``step(γ)`` returns a verified
-    result or None, and the reason of a failure. Adaptive: a failure retries from the last
-    success with the step ratio square-rooted (a shorter step), a success squares it back
-    (down to ``ratio``); the walk stops when the ratio exceeds 0.95 or after ``max_steps``
-    solves."""
+def _homotopy(step, gamma_opt: float, gamma_b: float, *, e0: float | None = None,
+              ratio: float = 0.1, max_steps: int = 24, max_first_failures: int = 6,
+              ) -> tuple[dict[str, Any] | None, list[dict[str, Any]]]:
+    """Walk γ = (1 + e)·γ_opt from ``e0`` down to the target ``γ_b``.
+
+    ``step(γ)`` returns ``(verified result or None, reason of a failure)``. ``e0`` defaults
+    to ten times the target's ``e`` (at most 1): one solve well inside the feasible set,
+    whose solution gives the coordinates (and the trust region) of the next one.
+
+    While no level has been reached, each failure moves 4× further from γ_opt (at most
+    ``max_first_failures`` times). After the first success the next level is
+    ``e·r`` (``r = ratio`` at first); a failure retries from the last success with ``r``
+    square-rooted (a shorter step) — or, when that would repeat the failed level, the
+    geometric midpoint between it and the last success — and a success squares ``r`` back
+    (down to ``ratio``). The walk stops at the target, when ``r`` exceeds 0.95, or after
+    ``max_steps`` solves.
+    """
     target = gamma_b / gamma_opt - 1.0 if gamma_opt > 0 else 0.0
+    if e0 is None:
+        e0 = min(1.0, 10.0 * target) if target > 0 else 1.0
     e_ok = None
     e = max(e0, target)
     r = ratio
@@ -1134,19 +1170,24 @@ def _homotopy(step, gamma_opt: float, gamma_b: float, *, e0: float, ratio: float
             if e <= target:
                 break
             r = max(ratio, r * r)
-        else:
-            if e_ok is None:
-                # first level: retry in the coordinates the failed solve left, then higher
-                first_failures += 1
-                if first_failures > 3:
-                    break
-                if first_failures >= 2:
-                    e *= 4.0
-                continue
-            r = math.sqrt(r)
-            if r > 0.95:
+            e = max(target, e_ok * r)
+            continue
+        if e_ok is None:
+            # no level reached yet: 4× further from γ_opt (in the coordinates the failed
+            # solve left), at most ``max_first_failures`` times
+            first_failures += 1
+            if first_failures > max_first_failures:
                 break
+            e = 4.0 * e if e > 0 else 0.01
+            continue
+        e_failed = e
+        r = math.sqrt(r)
         e = max(target, e_ok * r)
+        if e <= e_failed * (1 + 1e-12):  # would repeat the failed level
+            e = math.sqrt(e_ok * e_failed) if e_failed > 0 else 0.5 * e_ok
+            r = e / e_ok
+        if r > 0.95:
+            break
     return best, log
 
 
@@ -1304,12 +1345,13 @@ class LmiSynthesizer:
                 state["reason"] = (f"verification: stable={v['stable']}, "
                                    f"norm/target={v['gamma'] / gam:.8g}")
                 return None
-            return {"K": K, "gamma_target": gam, "gamma_verified": v["gamma"], **extra}
+            return {"K": K, "gamma_target": gam, "gamma_verified": v["gamma"],
+                    "verification": v, **extra}
 
         def step(gam):
             # design a hair inside the level so that the solver's feasibility tolerance
             # cannot push the verified norm above it
-            gd = gam * (1 - 1e-5) * zs
+            gd = gam * (1 - 1e-4) * zs
             try:
                 if route in ("df", "oe"):
                     res = _fi_step(bd, gd, state["G"], state["rho"], discrete, **kw)
@@ -1376,7 +1418,9 @@ class LmiSynthesizer:
             out = step(gam)
             return out, state["reason"]
 
-        best, hlog = _homotopy(step_logged, gamma_opt, gamma_b, e0=1.0)
+        # near-singular problems (limit-form levels > 0) need shorter steps
+        ratio = 0.2 if (st.R.levels or st.S.levels) else 0.1
+        best, hlog = _homotopy(step_logged, gamma_opt, gamma_b, ratio=ratio)
         if best is None:
             raise SolverError(
                 "no controller could be reconstructed from the LMI solutions",
@@ -1454,7 +1498,8 @@ class LmiSynthesizer:
             certificate["R"] = best["R"]
         design = Design.from_controller(
             "lmi", P, nmeas, ncon, K, gamma_opt=gamma_opt, gamma_opt_accuracy=g["accuracy"],
-            gamma_target=reached, info=info, certificate=certificate)
+            gamma_target=reached, info=info, certificate=certificate,
+            verification=best["verification"])
         design.info["fastest_controller_pole"] = design.fastest_controller_pole
         return design
 

@@ -90,12 +90,19 @@ class Design:
         gamma_target: float,
         info: dict[str, Any] | None = None,
         certificate: dict[str, Any] | None = None,
+        verification: dict[str, Any] | None = None,
     ) -> Design:
         """Verify ``K`` on ``P`` (:func:`verify_controller`) and wrap it as a Design.
 
         Every synthesis method ends here, so no method can report a γ it did not verify.
+        ``verification``: the result of :func:`verify_controller` for this very ``K`` and
+        ``P`` (methods that verified the controller while choosing it pass it to avoid
+        computing the same norm twice); it is used only if it was made for these objects.
         """
-        v = verify_controller(P, K, nmeas, ncon)
+        v = verification
+        if not (v is not None and v.get("controller") is K and v.get("plant") is P
+                and v.get("nmeas") == nmeas and v.get("ncon") == ncon):
+            v = verify_controller(P, K, nmeas, ncon)
         info = dict(info or {})
         info["verify_time"] = v["verify_time"]
         info["stability_margin"] = v["stability_margin"]
@@ -183,9 +190,11 @@ def verify_controller(P, K, nmeas: int, ncon: int, *, tol: float = 1e-10) -> dic
     evaluated on it to ~1e-5 relative; ``info["closed_loop_condition"]`` reports it.
 
     Returns a dict with ``closed_loop``, ``stable``, ``stability_margin``, ``gamma``,
-    ``peak_frequency``, ``condition`` and ``verify_time``.
+    ``peak_frequency``, ``condition`` and ``verify_time`` (and the objects checked:
+    ``controller``, ``plant``, ``nmeas``, ``ncon``).
     """
     t0 = time.perf_counter()
+    K_given, P_given = K, P
     K = as_statespace(K, name="K")
     CL = lft(P, K, nmeas, ncon)
     margin = stability_margin(CL)
@@ -195,6 +204,10 @@ def verify_controller(P, K, nmeas: int, ncon: int, *, tol: float = 1e-10) -> dic
     else:
         gamma, w = math.inf, math.nan
     return {
+        "controller": K_given,
+        "plant": P_given,
+        "nmeas": nmeas,
+        "ncon": ncon,
         "closed_loop": CL,
         "stable": bool(stable),
         "stability_margin": float(margin),
