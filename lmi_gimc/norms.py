@@ -21,7 +21,6 @@ import math
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import minimize_scalar
 
 from .errors import LmiGimcError, SystemError_
 from .systems import as_statespace, is_continuous
@@ -60,33 +59,33 @@ def _to_continuous(A, B, C, D):
     return Ac, math.sqrt(2.0) * EiB, math.sqrt(2.0) * CEi, D - C @ EiB
 
 
-def _golden_refine(f, x0: float, f0: float, lo: float, hi: float,
-                   iterations: int = 200) -> tuple[float, float]:
-    """Golden-section maximisation of ``f`` around ``x0`` inside ``[lo, hi]``.
+def _refine(fvec, x0: float, f0: float, lo: float, hi: float, *,
+            half: float | None = None, points: int = 33,
+            rounds: int = 40) -> tuple[float, float]:
+    """Maximise ``f`` near ``x0`` inside ``[lo, hi]`` by shrinking grids (vectorised).
 
-    Starts from a bracket of ±1e-4·|x0| (clipped to [lo, hi]) and stops when the bracket
-    is below 4 ulps of x0; returns the best point seen (never worse than ``(x0, f0)``).
+    ``fvec`` evaluates f on an array. The bracket starts at ``x0 ± half`` (default
+    ``1e-4·|x0|``; ``half=inf``: the whole ``[lo, hi]``), clipped to ``[lo, hi]``; each
+    round evaluates ``points`` equispaced points and keeps the two intervals around the
+    best one (the bracket shrinks 16× per round), until it is below 4 ulps of x0. Returns
+    the best point seen (never worse than ``(x0, f0)``). One round costs about as much as
+    two or three scalar evaluations, so this is 3–5× cheaper than a golden-section search
+    to the same (ulp-level) accuracy, which sharp resonances (ζ = 1e-4) need.
     """
-    half = max(1e-4 * abs(x0), 1e-12)
+    if half is None:
+        half = max(1e-4 * abs(x0), 1e-12)
     a, b = max(lo, x0 - half), min(hi, x0 + half)
-    best_x, best_f = x0, f0
-    g = (math.sqrt(5.0) - 1.0) / 2.0
-    c, d = b - g * (b - a), a + g * (b - a)
-    fc, fd = f(c), f(d)
-    for _ in range(iterations):
-        if b - a <= 4 * np.spacing(max(abs(x0), 1e-300)):
+    best_x, best_f = float(x0), float(f0)
+    for _ in range(rounds):
+        stop = 4 * np.spacing(max(abs(a), abs(b), 1e-300))
+        if not (b - a > stop):
             break
-        if fc >= fd:
-            b, d, fd = d, c, fc
-            c = b - g * (b - a)
-            fc = f(c)
-        else:
-            a, c, fc = c, d, fd
-            d = a + g * (b - a)
-            fd = f(d)
-    for x, fx in ((c, fc), (d, fd)):
-        if fx > best_f:
-            best_x, best_f = float(x), float(fx)
+        xs = np.linspace(a, b, points)
+        fs = fvec(xs)
+        k = int(np.argmax(fs))
+        if fs[k] > best_f:
+            best_x, best_f = float(xs[k]), float(fs[k])
+        a, b = xs[max(k - 1, 0)], xs[min(k + 1, points - 1)]
     return best_x, best_f
 
 
@@ -222,7 +221,7 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
     if gamma_lb == 0.0:
         return result(0.0, 0.0)
     if math.isfinite(w_peak):
-        w_peak, gamma_lb = _golden_refine(lambda x: smax(x)[0], w_peak, gamma_lb, 0.0, math.inf)
+        w_peak, gamma_lb = _refine(smax, w_peak, gamma_lb, 0.0, math.inf)
 
     for _ in range(_MAX_ITER):
         gamma = (1.0 + 2.0 * tol) * gamma_lb
@@ -244,19 +243,10 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
         hi = grid[min(j, len(grid) - 1)]
         if hi <= lo:
             lo, hi = 0.5 * x0, 2.0 * x0 + 1.0
-        best_w, best_v = float(x0), float(vals[k])
-        res = minimize_scalar(
-            lambda x: -smax(x)[0],
-            bounds=(lo, hi),
-            method="bounded",
-            options={"xatol": 1e-13 * max(1.0, hi)},
-        )
-        if res.success and -res.fun > best_v:
-            best_w, best_v = float(res.x), float(-res.fun)
-        # scipy's bounded Brent stops at a relative ω accuracy of √eps, which on a sharp
-        # resonance (ζ = 1e-4) still loses ~1e-9 of the peak value; a golden-section search
-        # with an absolute tolerance finishes the job.
-        best_w, best_v = _golden_refine(lambda x: smax(x)[0], best_w, best_v, lo, hi)
+        # the whole interval first (a local maximum: the outer loop certifies the result),
+        # then the ulp-level polish around the best point
+        best_w, best_v = _refine(smax, float(x0), float(vals[k]), lo, hi, half=math.inf)
+        best_w, best_v = _refine(smax, best_w, best_v, lo, hi)
         gamma_lb, w_peak = best_v, best_w
     raise LmiGimcError(  # pragma: no cover - quadratic convergence makes this unreachable
         f"hinf_norm did not converge in {_MAX_ITER} iterations (last bound {gamma_lb:.6g})"

@@ -198,7 +198,16 @@ _INSTALL_HINTS = {
 # solvers
 # ----------------------------------------------------------------------------------------
 def sdp_solvers() -> list[str]:
-    """Names of the installed cvxpy solvers that accept semidefinite constraints."""
+    """Names of the installed cvxpy solvers that accept semidefinite constraints.
+
+    Determined once per process (cvxpy's ``installed_solvers()`` imports every solver
+    interface, ~5 ms: too slow for every design of a sweep).
+    """
+    return list(_sdp_solvers())
+
+
+@lru_cache(maxsize=1)
+def _sdp_solvers() -> tuple[str, ...]:
     import cvxpy as cp
     from cvxpy.reductions.solvers.defines import SOLVER_MAP_CONIC
 
@@ -210,7 +219,7 @@ def sdp_solvers() -> list[str]:
         names = {c.__name__ for c in getattr(cls, "SUPPORTED_CONSTRAINTS", [])}
         if names & {"PSD", "SvecPSD"}:
             out.append(name)
-    return out
+    return tuple(out)
 
 
 def _check_solver(solver: str) -> str:

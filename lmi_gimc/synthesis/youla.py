@@ -81,17 +81,15 @@ import scipy.linalg as sla
 
 from ..bases import Basis, DiscreteLaguerre, Laguerre, step_response_ss
 from ..errors import InfeasibleError, ProblemError, SolverError, SystemError_
-from ..norms import hinf_norm
 from ..systems import (
     as_statespace,
     frequency_response,
     is_continuous,
     is_stable,
-    lft,
     partition,
     statespace,
 )
-from .result import Design
+from .result import Design, verify_controller
 
 __all__ = [
     "hinfsyn_youla",
@@ -1016,16 +1014,20 @@ def hinfsyn_youla(
         Theta = theta.reshape(basis.n_functions, nu, ny)
         Qy = basis.realize(Theta)
         K = _feedback_controller(Qy, P22)
-        CL = lft(Ps, K, nmeas, ncon)
-        gamma_exact, w_peak = hinf_norm(CL, return_frequency=True)
+        # the independent verification (closed loop, stability, exact norm); the last
+        # one is handed to Design.from_controller, which then need not repeat it
+        ver = verify_controller(Ps, K, nmeas, ncon)
+        CL = ver["closed_loop"]
+        gamma_exact, w_peak = ver["gamma"], ver["peak_frequency"]
         # cross-check on the dense grid: hinf_norm can miss an interior peak when its
         # first lower bound is ‖D‖ (the ω = ∞ / Nyquist value, where the SOCP optimum
         # often sits); refinement is driven by the larger of the two
         sig = _sigma(frequency_response(CL, dense))
         k = int(np.argmax(sig))
+        dense_max = float(sig[k])
         if sig[k] > gamma_exact * (1 + 1e-9):
             gamma_exact, w_peak = float(sig[k]), float(dense[k])
-        last = (theta, beta, sol.status, Qy, K, gamma_exact, grid_now)
+        last = (theta, beta, sol.status, Qy, K, gamma_exact, grid_now, ver, dense_max)
         level = beta * (1 + tol)
         new_pts: list[float] = []
         if gamma_exact > level:
@@ -1064,7 +1066,7 @@ def hinfsyn_youla(
             stop_reason = "no new grid point (peak already on the grid)"
             break
         grid_now = grown
-    theta, beta, status, Qy, K, gamma_exact, grid_final = last
+    theta, beta, status, Qy, K, gamma_exact, grid_final, ver, dense_max = last
     # minimal realisation of Qy, used only if the exact closed-loop norm does not suffer
     # (balanced truncation of an ill-conditioned Qy -- coefficients of 1e5 -- can move the
     # closed loop more than its computed error bound says)
@@ -1072,9 +1074,10 @@ def hinfsyn_youla(
     Qr = minimal_realization(Qy, minimal_tol)
     if Qr.nstates < Qy.nstates:
         Kr = _feedback_controller(Qr, P22)
-        gamma_r = hinf_norm(lft(Ps, Kr, nmeas, ncon))
-        if gamma_r <= gamma_exact + 1e-3 * tol * beta:
-            Qy, K = Qr, Kr
+        ver_r = verify_controller(Ps, Kr, nmeas, ncon)
+        if ver_r["gamma"] <= gamma_exact + 1e-3 * tol * beta:
+            Qy, K, ver = Qr, Kr, ver_r
+            dense_max = float(_sigma(frequency_response(ver["closed_loop"], dense)).max())
     if not converged:
         warnings.warn(
             f"Youla grid refinement stopped ({stop_reason}) after {len(history)} "
@@ -1114,10 +1117,10 @@ def hinfsyn_youla(
         gamma_target=beta * (1 + tol),
         info=info,
         certificate=certificate,
+        verification=ver,
     )
     # the best exact norm over this basis lies in [grid bound, delivered exact norm]
     design.gamma_opt_accuracy = max(0.0, design.gamma - beta)
-    dense_max = float(_sigma(frequency_response(design.closed_loop, dense)).max())
     design.info["dense_grid_max"] = dense_max
     if dense_max > design.gamma * (1 + 1e-9):
         warnings.warn(
