@@ -13,6 +13,7 @@ serially in this process (so the compile cache is the one measured). Markdown to
 Usage::
 
     python benchmarks/sweep_bench.py [--points 8] [--methods lmi,youla] [--analyse]
+        [--problem problems/sp_example_3_8_mimo.toml] [--set NAME=VALUE] [--axis AXIS]
 """
 
 from __future__ import annotations
@@ -91,13 +92,29 @@ def main(argv=None) -> int:
     ap.add_argument("--methods", default="lmi,youla")
     ap.add_argument("--analyse", action="store_true",
                     help="include the GIMC loop analysis in each point")
+    ap.add_argument("--problem", default="problems/hydraulic_actuator.toml",
+                    help="problem file (relative to the repository root)")
+    ap.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
+                    help="fixed parameter of the base problem (repeatable; default for the "
+                         "seed problem: W2.constant=0.1, the regular variant)")
+    ap.add_argument("--axis", default="W1.dc_gain=10:1000:log{points}",
+                    help="sweep axis; {points} is replaced by --points")
     args = ap.parse_args(argv)
-    problem = load_problem(ROOT / "problems/hydraulic_actuator.toml").with_params(
-        {"W2.constant": 0.1})
-    axis = f"W1.dc_gain=10:1000:log{args.points}"
+    fixed = args.set
+    if fixed is None:
+        fixed = ["W2.constant=0.1"] if args.problem.endswith("hydraulic_actuator.toml") else []
+    params = {}
+    for item in fixed:
+        name, _, value = item.partition("=")
+        params[name.strip()] = float(value)
+    problem = load_problem(ROOT / args.problem)
+    if params:
+        problem = problem.with_params(params)
+    axis = args.axis.format(points=args.points)
     rows = [bench_method(problem, axis, m.strip(), args.analyse)
             for m in args.methods.split(",") if m.strip()]
-    print(f"## Sweep per-point cost ({axis}, W2 = 0.1, serial, "
+    base = ", ".join(f"{k} = {v:g}" for k, v in params.items()) or "as in the file"
+    print(f"## Sweep per-point cost ({args.problem}, {axis}, {base}, serial, "
           f"{'with' if args.analyse else 'without'} GIMC analysis)\n")
     print("| method | ok / points | first point synthesis [s] | sweep synthesis per point "
           "[s] | naive rebuild per point [s] | bare solve [s] | compile (sweep / naive) [s] "

@@ -700,3 +700,28 @@ def test_hankel_bound_guards_give_nan_not_a_number(monkeypatch):
         m.setattr(riccati_module, "_h2_solutions", lambda nrm: None)
         b = gamma_lower_bound(P, 1, 2)
         assert math.isnan(b["hankel"]) and "failed" in b["hankel_reason"]
+
+
+def _benchmark_scaling_plant(n: int):
+    """The generalized plant of the benchmark's scaling family (benchmarks/run.py)."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "run.py"
+    spec = importlib.util.spec_from_file_location("lmi_gimc_benchmark_run", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.build_problem({"random": n, "seed": n})[:3]
+
+
+def test_psd_decision_with_vanishing_filter_solution():
+    """Regression: on the benchmark's n = 12 plant Y∞ ≈ 0 and λ_min(Y∞) = −2.8e-14 at
+    γ = 1.2; an absolute tolerance without the ‖H‖ factor rejected that γ while accepting
+    smaller ones (non-monotone test), and the bisection then returned 1.2358 instead of
+    0.76036. Reference: slycot SB10AD at γ0 = 10 (the ordering of the two is 1e-6)."""
+    P, nmeas, ncon = _benchmark_scaling_plant(12)
+    ref = sb10ad_gamma(P, nmeas, ncon, 10.0)
+    d = hinfsyn_riccati(P, nmeas, ncon)
+    assert d.gamma_opt == pytest.approx(ref, rel=1e-6)  # measured 0.760361873 vs ref
+    # the test is monotone above γ_opt on this plant
+    for g in (1.01 * ref, 1.1 * ref, 1.2, 1.5, 3.0):
+        assert riccati_feasible(P, nmeas, ncon, g)[0], g

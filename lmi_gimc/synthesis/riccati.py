@@ -70,7 +70,7 @@ Numerical decisions (stated tolerances)
   relative distance 1e-9 from it they are still ~3e-5·|λ| away — far above the threshold.
 * ``X1`` with condition number above ``X1_COND_MAX = 1e12`` counts as singular
   (``H ∉ dom(Ric)``, the Riccati solution is at or near infinity): infeasible, no crash.
-* ``X ⪰ 0`` when ``λ_min(X) ≥ −(PSD_TOL·‖X‖₂ + 100·eps·cond(X1)·(1 + ‖X‖₂))``
+* ``X ⪰ 0`` when ``λ_min(X) ≥ −(PSD_TOL·‖X‖₂ + eps·cond(X1)·(100·‖X‖₂ + 1000))``
   (``PSD_TOL = 1e-8``): relative, because X may be legitimately singular (or zero, e.g.
   Y∞ = 0 when the measurement is the disturbance itself), plus the rounding of
   ``X2 X1⁻¹`` computed from an orthonormal basis ``[X1; X2]``, which grows with
@@ -621,8 +621,12 @@ def _ric(A, B, C1, D1, gamma: float, mw: int):
     diag["min_eig"] = float(ev[0])
     diag["norm"] = nX
     # relative part: the decision; absolute part: the rounding of X2 X1⁻¹ with an
-    # orthonormal [X1; X2] (matters when X is legitimately ~0, e.g. a trivial filter)
-    tol = PSD_TOL * nX + 100.0 * _EPS * c * (1.0 + nX)
+    # orthonormal [X1; X2] (amplified by cond(X1)); it matters when X is legitimately
+    # ~0, e.g. a trivial filter, where λ_min(X) = −2.8e-14 was seen (benchmark plant,
+    # n = 12): a floor of 100·eps rejected that feasible γ and made the test
+    # non-monotone in γ; 1000·eps does not (a factor ‖H‖ instead accepted infeasible γ on
+    # the seed problem, whose ‖H‖ is large)
+    tol = PSD_TOL * nX + 100.0 * _EPS * c * nX + 1000.0 * _EPS * c
     if ev[0] < -tol:
         return None, f"solution is not positive semidefinite (λ_min = {ev[0]:.3g})", diag
     return X, "", diag
