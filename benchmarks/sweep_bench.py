@@ -1,11 +1,12 @@
 """Per-point cost of a sweep against a naive rebuild and against the bare solver time.
 
-The sweep re-solves one compiled cvxpy problem per LMI structure (the LMI method caches
-its compiled problems per process, keyed by the LMI sizes); a *naive rebuild* builds and
-canonicalises fresh cvxpy problems at every point (``use_cache=False``); the *bare solve*
-is the time spent inside the solver (``Design.info["solve_time"]``: cvxpy's
-``solve_via_data``, summed over the method's solves). Target: the sweep's per-point
-synthesis time within 1.5× of the bare solve.
+The sweep re-solves one compiled problem per LMI structure (the LMI method caches its
+compiled problems per process, keyed by the LMI sizes; with Clarabel's direct interface,
+the default, the conic data go to Clarabel without cvxpy); a *naive rebuild* builds and
+canonicalises fresh cvxpy problems at every point (``interface="cvxpy", use_cache=False``);
+the *bare solve* is the time spent inside the solver (``Design.info["solve_time"]``:
+Clarabel's ``solve`` — through cvxpy, its ``solve_via_data`` —, summed over the method's
+solves). Target: the sweep's per-point synthesis time within 1.5× of the bare solve.
 
 The sweep runs W1.dc_gain over N log-spaced values on the regular seed variant (W2 = 0.1),
 serially in this process (so the compile cache is the one measured). Markdown to stdout.
@@ -75,7 +76,8 @@ def bench_method(problem, axis: str, method: str, analyse: bool) -> dict:
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
-                    d = hinfsyn(P, nmeas, ncon, method="lmi", use_cache=False)
+                    d = hinfsyn(P, nmeas, ncon, method="lmi", use_cache=False,
+                                interface="cvxpy")
             except Exception:  # noqa: BLE001 - a failing point is left out of the timing
                 continue
             naive_wall.append(time.perf_counter() - t)
@@ -134,13 +136,13 @@ def main(argv=None) -> int:
               f"{r['wall_per_point']:.3f} |")
     print("\nMedians over the points after the first (the first compiles). *sweep synthesis*: "
           "wall time of the method call inside the sweep (verification included); *naive "
-          "rebuild*: the same call with fresh cvxpy problems (use_cache=False); *bare solve*: "
-          "time inside the solver (cvxpy's solve_via_data, summed over the method's solves); "
-          "*sweep overhead*: the row's time outside the method call (rebuilding the Problem "
-          "from plain data, the generalized plant); *wall per point*: the whole sweep "
-          "divided by its points. The gap between *sweep synthesis* and *bare solve* is "
-          "spent inside the method (building the LMI data, cvxpy's parameter substitution "
-          "and result unpacking, intermediate verifications), not by the sweep.")
+          "rebuild*: the same call with fresh cvxpy problems (interface='cvxpy', "
+          "use_cache=False); *bare solve*: time inside the solver (Clarabel's solve, "
+          "summed over the method's solves); *sweep overhead*: the row's time outside the "
+          "method call (rebuilding the Problem from plain data, the generalized plant); "
+          "*wall per point*: the whole sweep divided by its points. The gap between *sweep "
+          "synthesis* and *bare solve* is spent inside the method (building the LMI data, "
+          "the final verification), not by the sweep.")
     for r in rows:
         for reason in r["reasons"]:
             print(f"\n{r['method']}: {reason}")

@@ -415,20 +415,26 @@ def test_unstabilisable_plant():
 # ------------------------------------------------------------------------------------------
 # compiled form, solvers, dispatch
 # ------------------------------------------------------------------------------------------
-def test_compiled_form_reuses_canonicalisation():
+@pytest.mark.parametrize("interface", ["cvxpy", "direct"])
+def test_compiled_form_reuses_canonicalisation(interface):
     clear_cache()
     P1, P2 = seed_plant(0.1), seed_plant(0.02)
     b = partition(P1, 1, 1)
-    syn = compiled_lmi(b.n, b.nw, b.nu, b.nz, b.ny)
-    assert compiled_lmi(b.n, b.nw, b.nu, b.nz, b.ny) is syn
+    syn = compiled_lmi(b.n, b.nw, b.nu, b.nz, b.ny, interface=interface)
+    assert compiled_lmi(b.n, b.nw, b.nu, b.nz, b.ny, interface=interface) is syn
     d1 = syn.solve(P1)
     d2 = syn.solve(P2)
-    assert all(sdp.problem.is_dpp() for sdp in lmi_mod._CACHE.values())
+    assert d1.info["interface"] == d2.info["interface"] == interface
+    if interface == "cvxpy":
+        assert all(sdp.problem.is_dpp() for sdp in lmi_mod._CACHE.values())
+    else:  # nothing to canonicalise: the conic data go to Clarabel as they are
+        assert all(isinstance(sdp, lmi_mod._ClarabelSDP) for sdp in lmi_mod._CACHE.values())
     # structural, not timed (timings belong to benchmarks/): the first solve of the
     # structure canonicalised, the second reused it
     assert not d1.info["canonicalisation_cached"]
     assert d2.info["canonicalisation_cached"]
-    fresh = LmiSynthesizer(b.n, b.nw, b.nu, b.nz, b.ny, use_cache=False).solve(P2)
+    fresh = LmiSynthesizer(b.n, b.nw, b.nu, b.nz, b.ny, use_cache=False,
+                           interface=interface).solve(P2)
     # same γ_opt as a fresh build (solver round-off only: measured 1e-9)
     assert abs(d2.gamma_opt - fresh.gamma_opt) <= 1e-6 * fresh.gamma_opt
     with pytest.raises(LmiGimcError):
@@ -528,3 +534,35 @@ def test_hinfsyn_dispatch():
     assert d.controller.ninputs == 1 and d.controller.noutputs == 1
     assert d.info["compile_time"] >= 0 and d.info["solve_time"] > 0
     assert d.info["solver"] == "CLARABEL"
+
+
+@pytest.mark.parametrize("w2", [0.1, None])
+def test_direct_and_cvxpy_interfaces_agree(w2):
+    """The direct Clarabel interface solves the same conic problem as cvxpy's.
+
+    Same data (up to the round-off of cvxpy's parameter tensor) and so the same γ_opt up
+    to the solver's accuracy: both are checked against each other within the sum of their
+    stated accuracies (1e-6 relative floors; measured difference 6e-8 on the singular
+    seed, 1e-9 on W2 = 0.1), and both controllers are verified within the backoff.
+    """
+    P = seed_plant(w2)
+    d = {i: hinfsyn_lmi(P, 1, 1, interface=i) for i in ("direct", "cvxpy")}
+    a, c = d["direct"], d["cvxpy"]
+    assert abs(a.gamma_opt - c.gamma_opt) <= a.gamma_opt_accuracy + c.gamma_opt_accuracy
+    for x in d.values():
+        assert x.stable
+        assert x.gamma <= 1.01 * x.gamma_opt * (1 + 1e-6)
+    assert a.info["interface"] == "direct" and c.info["interface"] == "cvxpy"
+
+
+@pytest.mark.parametrize("interface", ["direct", "cvxpy"])
+def test_unknown_clarabel_setting_is_a_solver_error(interface):
+    with pytest.raises(SolverError) as err:
+        hinfsyn_lmi(seed_plant(0.1), 1, 1, interface=interface,
+                    solver_options={"not_a_setting": 1})
+    assert "not_a_setting" in str(err.value)
+
+
+def test_bad_interface_is_rejected():
+    with pytest.raises(LmiGimcError, match="interface"):
+        hinfsyn_lmi(seed_plant(0.1), 1, 1, interface="mosek-fusion")

@@ -61,9 +61,11 @@ times further from γ_opt (``e = γ/γ_opt − 1 = 10·backoff``, at most 1), th
 ``e`` (×0.2 for singular problems, whose limit form has elimination levels), shortened
 after a failure. Each step is solved in the coordinates of the previous solution, with a
 trust region there that bounds the controller gain, and each step's controller is verified
-independently (closed loop stable, exact norm ≤ level); it is designed for
-``(1 − 1e-4)·level`` so that the solver's tolerance and the accuracy of the exact norm on a
-stiff closed loop (fast controller poles: ~1e-5) cannot push it over. On the regular
+independently (closed loop stable, exact norm ≤ level); it is designed 5 % of the way
+from the level to γ_opt (at least ``(1 − 1e-4)·level``) so that the solver's tolerance and
+the accuracy of the exact norm on a stiff closed loop (fast controller poles: ~1e-5) cannot
+push it over (with 1e-4 alone, the singular seed's steps missed their levels by up to
+3e-4). On the regular
 problems of problems/ this takes two steps; a direct step at the target is cheaper still
 but returns controllers with poles 10–1000× faster (measured), which is what the first
 step avoids. ``z`` is scaled by ``1/γ_opt`` for this stage. Two routes:
@@ -175,10 +177,19 @@ _SOLVED = ("optimal", "optimal_inaccurate")
 #: Solver options used when the caller gives none. SCS's own defaults (eps 1e-4) are far
 #: too loose for γ to 1e-4; with 1e-8 it is accurate but slow (a first-order method:
 #: 2 s on a 3-state plant, over a minute on the 6-state seed problem, against 0.3 s).
+#: Clarabel: cvxpy passes the LMI data of its dense Parameters with every entry stored,
+#: zeros included; ``input_sparse_dropzeros`` gives Clarabel the true sparsity of the
+#: constraint matrix, which makes its KKT factorisation 2-5x cheaper (measured: n = 24
+#: design 68 s -> 12 s, seed W2 = 0.1 42 -> 33 ms). ``accept_unknown`` returns the iterate
+#: of an "InsufficientProgress" stop as "optimal_inaccurate": γ_opt passes use it only
+#: under :func:`_acceptable`, controller stages only after independent verification.
 _DEFAULT_OPTIONS: dict[str, dict[str, Any]] = {
-    "CLARABEL": {"max_iter": 400},
+    "CLARABEL": {"max_iter": 400, "input_sparse_dropzeros": True, "accept_unknown": True},
     "SCS": {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iters": 50_000},
 }
+
+#: Fraction of its distance to γ_opt by which a homotopy step is designed inside its level.
+_INNER = 0.05
 
 #: Clarabel options of the single retry of the γ_opt passes after a failure.
 _RETRY_OPTIONS: dict[str, Any] = {"max_iter": 1000, "tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7,
@@ -356,20 +367,137 @@ class _AffineSDP:
         }
 
 
-_CACHE: OrderedDict[tuple, _AffineSDP] = OrderedDict()
+#: Clarabel statuses -> cvxpy's status names (the callers use cvxpy's vocabulary)
+_CLARABEL_STATUS = {
+    "Solved": "optimal", "AlmostSolved": "optimal_inaccurate",
+    "PrimalInfeasible": "infeasible", "AlmostPrimalInfeasible": "infeasible_inaccurate",
+    "DualInfeasible": "unbounded", "AlmostDualInfeasible": "unbounded_inaccurate",
+    "MaxIterations": "user_limit", "MaxTime": "user_limit",
+    "NumericalError": "solver_error", "InsufficientProgress": "solver_error",
+}
+
+#: name of the direct Clarabel interface in the solver slot of the internal calls
+DIRECT_CLARABEL = "CLARABEL (direct)"
+
+
+@lru_cache(maxsize=64)
+def _svec_index(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Clarabel's ``PSDTriangleConeT`` vectorisation of an m × m symmetric matrix: the
+    upper triangle column by column, off-diagonal entries scaled by √2 (rows, cols, scale)."""
+    # the lower triangle row by row, transposed, is the upper triangle column by column
+    lo_rows, lo_cols = np.tril_indices(m)
+    rows, cols = lo_cols, lo_rows
+    scale = np.where(rows == cols, 1.0, math.sqrt(2.0))
+    return rows, cols, scale
+
+
+class _ClarabelSDP:
+    """The same affine SDP as :class:`_AffineSDP`, handed to Clarabel directly.
+
+    The conic form of ``minimise x[-1] s.t. G_i0 + Σ_k x_k G_ik ⪰ 0`` is immediate:
+    ``A x + s = b``, ``s ∈ Π PSDTriangle(m_i)`` with ``b = svec(G_i0)`` and the columns of
+    ``A`` the ``−svec(G_ik)`` (symmetric parts). Nothing is canonicalised, so there is no
+    compile step to cache; what cvxpy's cached path still spends per solve — parameter
+    substitution into its sparse tensor, dual recovery and result unpacking, ~3 ms per SDP
+    on the problem files, against 1-10 ms for Clarabel itself — is not spent. The data,
+    hence Clarabel's iterates, are those of the cvxpy path (tested to agree).
+    ``input_sparse_dropzeros=False`` stores the complete pattern of A (what cvxpy passes for
+    dense Parameters).
+    """
+
+    def __init__(self, sizes: tuple[int, ...], nvar: int):
+        self.sizes = sizes
+        self.nvar = nvar
+        self.n_solves = 0
+
+    def _settings(self, options: dict[str, Any]):
+        import clarabel
+
+        st = clarabel.DefaultSettings()
+        st.verbose = False
+        for key, val in options.items():
+            if key in ("accept_unknown", "input_sparse_dropzeros"):
+                continue  # handled here (cvxpy-level options, or the pattern of A)
+            if not hasattr(st, key):
+                raise SolverError(f"unknown Clarabel setting {key!r} in solver_options",
+                                  status="solver_error",
+                                  hint="see clarabel.DefaultSettings() for the names")
+            try:
+                setattr(st, key, val)
+            except (TypeError, ValueError) as err:
+                raise SolverError(f"Clarabel setting {key!r}={val!r}: {err}",
+                                  status="solver_error", hint="check solver_options") from err
+        return st
+
+    def solve(self, data: list[tuple[np.ndarray, np.ndarray]], solver: str,
+              options: dict[str, Any]) -> dict[str, Any]:
+        import clarabel
+        import scipy.sparse as sp
+
+        t0 = time.perf_counter()
+        settings = self._settings(options)
+        cols_b, cols_A, cones = [], [], []
+        for (G0, Gk), m in zip(data, self.sizes, strict=True):
+            r, c, w = _svec_index(m)
+            G0 = np.asarray(G0, dtype=float)
+            Gk = np.asarray(Gk, dtype=float)
+            cols_b.append(w * 0.5 * (G0[r, c] + G0[c, r]))
+            cols_A.append(-(w[:, None] * 0.5 * (Gk[:, r, c] + Gk[:, c, r]).T))
+            cones.append(clarabel.PSDTriangleConeT(m))
+        Ad = np.vstack(cols_A)
+        b = np.concatenate(cols_b)
+        if options.get("input_sparse_dropzeros", True):
+            A = sp.csc_matrix(Ad)
+        else:  # every entry stored, zeros included
+            rows, ncol = Ad.shape
+            A = sp.csc_matrix((Ad.ravel(order="F"), np.tile(np.arange(rows), ncol),
+                               np.arange(0, rows * ncol + 1, rows)), shape=Ad.shape)
+        q = np.zeros(self.nvar)
+        q[-1] = 1.0
+        Pq = sp.csc_matrix((self.nvar, self.nvar))
+        t1 = time.perf_counter()
+        try:
+            sol = clarabel.DefaultSolver(Pq, q, A, b, cones, settings).solve()
+        except Exception as err:  # Clarabel raises plain exceptions on bad data
+            raise SolverError(f"Clarabel failed: {err}", status="solver_error",
+                              hint="solver='SCS' or 'MOSEK', looser solver_options, or check "
+                                   "the plant scaling") from err
+        t2 = time.perf_counter()
+        raw = str(sol.status)
+        status = _CLARABEL_STATUS.get(raw, "solver_error")
+        has_x = sol.x is not None and len(sol.x) == self.nvar
+        if raw == "InsufficientProgress" and options.get("accept_unknown") and has_x:
+            status = "optimal_inaccurate"
+        self.n_solves += 1
+        ok = status in ("optimal", "optimal_inaccurate") and has_x
+        return {
+            "status": status,
+            "x": np.array(sol.x, dtype=float) if ok else None,
+            "compile_time": t1 - t0,
+            "solve_time": t2 - t1,
+            "report": {"iterations": sol.iterations, "primal_objective": sol.obj_val,
+                       "dual_objective": sol.obj_val_dual, "primal_residual": sol.r_prim,
+                       "dual_residual": sol.r_dual, "solver_status": raw},
+        }
+
+
+_CACHE: OrderedDict[tuple, _AffineSDP | _ClarabelSDP] = OrderedDict()
 _CACHE_SIZE = 32
 
 
-def _get_sdp(sizes: tuple[int, ...], nvar: int, use_cache: bool = True) -> tuple[_AffineSDP, bool]:
-    """A compiled :class:`_AffineSDP` for these sizes (from the LRU cache when possible).
+def _get_sdp(sizes: tuple[int, ...], nvar: int, use_cache: bool = True,
+             solver: str = DEFAULT_SOLVER) -> tuple[_AffineSDP | _ClarabelSDP, bool]:
+    """A compiled SDP for these sizes (from the LRU cache when possible): a
+    :class:`_ClarabelSDP` for ``solver=DIRECT_CLARABEL``, else an :class:`_AffineSDP`.
 
     Returns ``(sdp, cached)``.
     """
-    key = (tuple(int(m) for m in sizes), int(nvar))
+    direct = solver == DIRECT_CLARABEL
+    key = (tuple(int(m) for m in sizes), int(nvar), direct)
     if use_cache and key in _CACHE:
         _CACHE.move_to_end(key)
         return _CACHE[key], True
-    sdp = _AffineSDP(*key)
+    sdp = (_ClarabelSDP if direct else _AffineSDP)(*key[:2])
     if use_cache:
         _CACHE[key] = sdp
         while len(_CACHE) > _CACHE_SIZE:
@@ -724,7 +852,7 @@ def _gamma_pass(st: _Structure, LR: np.ndarray, LS: np.ndarray, eps: float, solv
         raise SolverError("the limit-form γ problem has no constraint (both R and S go to "
                           "infinity): γ_opt = 0", status="degenerate",
                           hint="check the plant: z can be cancelled exactly")
-    sdp, cached = _get_sdp(tuple(sizes), nvar, use_cache)
+    sdp, cached = _get_sdp(tuple(sizes), nvar, use_cache, solver)
     res = sdp.solve(data, solver, options)
     res["cached"] = cached
     res["sizes"] = tuple(sizes)
@@ -868,7 +996,7 @@ def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver
                   options: dict, use_cache: bool) -> dict[str, Any]:
     """minimise x[-1] s.t. each ``M0 + Σ x_k M_k ⪰ 0`` (through the compiled cache)."""
     sizes = tuple(M0.shape[0] for M0, _ in blocks)
-    sdp, cached = _get_sdp(sizes, nvar, use_cache)
+    sdp, cached = _get_sdp(sizes, nvar, use_cache, solver)
     res = sdp.solve(blocks, solver, options)
     res["cached"] = cached
     return res
@@ -1234,7 +1362,7 @@ class LmiSynthesizer:
                  gamma: float | None = None, scale: bool = True,
                  reduced_order_tol: float = 1e-6, eps: float | None = None,
                  coupling_margin: float = 0.0, max_passes: int = 8,
-                 pass_rtol: float = 1e-7, use_cache: bool = True):
+                 pass_rtol: float = 1e-7, use_cache: bool = True, interface: str = "direct"):
         if dt_kind not in ("continuous", "discrete"):
             raise SystemError_(f"dt_kind must be 'continuous' or 'discrete', got {dt_kind!r}")
         self.dims = (int(n), int(nw), int(nu), int(nz), int(ny))
@@ -1243,6 +1371,12 @@ class LmiSynthesizer:
         opts = dict(_DEFAULT_OPTIONS.get(self.solver, {}))
         opts.update(solver_options or {})
         self.solver_options = opts
+        self._user_options = dict(solver_options or {})
+        if interface not in ("direct", "cvxpy"):
+            raise LmiGimcError(f"interface must be 'direct' or 'cvxpy', got {interface!r}")
+        #: "direct" (Clarabel only): the conic data go to Clarabel without cvxpy
+        self.interface = interface if self.solver == "CLARABEL" else "cvxpy"
+        self._solver_key = DIRECT_CLARABEL if self.interface == "direct" else self.solver
         if not (isinstance(backoff, int | float) and backoff >= 0 and math.isfinite(backoff)):
             raise LmiGimcError(f"backoff must be a finite number >= 0, got {backoff!r}")
         if gamma is not None and not (isinstance(gamma, int | float) and gamma > 0
@@ -1295,7 +1429,7 @@ class LmiSynthesizer:
         b = PlantBlocks(b.A, b.B1, b.B2, b.C1, b.C2, b.D11, b.D12, b.D21,
                         np.zeros_like(b.D22), b.dt)
         st = _structure(b, discrete)
-        common = dict(solver=self.solver, options=self.solver_options,
+        common = dict(solver=self._solver_key, options=self.solver_options,
                       use_cache=self.use_cache)
         # γ_opt is an infimum: its LMIs are solved non-strictly (margin 0). A margin of even
         # 1e-9·‖data‖ moves γ_opt by 1e-3 relative on the Tustin-discretised seed problem
@@ -1335,6 +1469,16 @@ class LmiSynthesizer:
         route = "df" if st.S.infinite else ("oe" if st.R.infinite else "rs")
         stages: list[dict[str, Any]] = [dict(p) for p in g["passes"]]
         kw = dict(eps=self.eps, **common)
+        fi_kw = kw
+        if (route in ("df", "oe") and (st.R.levels or st.S.levels)
+                and self.solver == "CLARABEL"
+                and "input_sparse_dropzeros" not in self._user_options):
+            # Full-information steps of a singular problem (gains ~1e4-1e5 at 1 % backoff
+            # on the seed) keep the complete sparsity pattern: with the true pattern,
+            # Clarabel's LDLᵀ (another elimination order) returned FI solutions whose
+            # controllers missed the level by 0.2-1 % and the seed fell back to 2.4 %
+            # backoff (measured); with the complete pattern all three steps verify
+            fi_kw = dict(kw, options={**self.solver_options, "input_sparse_dropzeros": False})
         # z is scaled by 1/γ_opt for the reconstruction (γ_opt -> 1: the LMIs are then
         # homogeneous in size whatever the units of z); the levels scale the same way
         zs = 1.0 / gamma_opt if gamma_opt > 0 else 1.0
@@ -1358,12 +1502,15 @@ class LmiSynthesizer:
                     "verification": v, **extra}
 
         def step(gam):
-            # design a hair inside the level so that the solver's feasibility tolerance
-            # cannot push the verified norm above it
-            gd = gam * (1 - 1e-4) * zs
+            # design inside the level, by 5 % of its distance to γ_opt (at least 1e-4
+            # relative), so that the solver's feasibility tolerance cannot push the
+            # verified norm above it: the min-gain solutions sit on the boundary of the
+            # BRL, and at the gains of a singular problem (~5e4 rad/s) a residual of
+            # 1e-8 became 6e-5..3e-4 of norm (seed, 1 % backoff, measured), more than 1e-4
+            gd = min(gam * (1 - 1e-4), gamma_opt + (1 - _INNER) * (gam - gamma_opt)) * zs
             try:
                 if route in ("df", "oe"):
-                    res = _fi_step(bd, gd, state["G"], state["rho"], discrete, **kw)
+                    res = _fi_step(bd, gd, state["G"], state["rho"], discrete, **fi_kw)
                     stages.append(res)
                     if res["x"] is None or res["status"] not in _SOLVED:
                         state["reason"] = f"full-information LMI: {res['status']}"
@@ -1459,6 +1606,7 @@ class LmiSynthesizer:
             iterations += int(rep.get("iterations", s.get("solver_iterations", 0)) or 0)
         info = {
             "solver": self.solver,
+            "interface": self.interface,
             # status of the γ_opt pass selected (accepted "optimal_inaccurate" only with a
             # relative duality gap ≤ 1e-5, see _acceptable) and of the controller step
             "status": g["status"],
@@ -1518,17 +1666,18 @@ def _freeze(options: dict[str, Any] | None):
 
 
 @lru_cache(maxsize=16)
-def _compiled(n, nw, nu, nz, ny, dt_kind, solver, frozen_opts) -> LmiSynthesizer:
+def _compiled(n, nw, nu, nz, ny, dt_kind, solver, frozen_opts, interface) -> LmiSynthesizer:
     return LmiSynthesizer(n, nw, nu, nz, ny, dt_kind, solver=solver,
-                          solver_options=dict(frozen_opts or ()))
+                          solver_options=dict(frozen_opts or ()), interface=interface)
 
 
 def compiled_lmi(n: int, nw: int, nu: int, nz: int, ny: int, dt_kind: str = "continuous",
                  solver: str = DEFAULT_SOLVER,
-                 solver_options: dict[str, Any] | None = None) -> LmiSynthesizer:
+                 solver_options: dict[str, Any] | None = None,
+                 interface: str = "direct") -> LmiSynthesizer:
     """The shared :class:`LmiSynthesizer` for this shape (created once, then reused)."""
     return _compiled(int(n), int(nw), int(nu), int(nz), int(ny), dt_kind, str(solver).upper(),
-                     _freeze(solver_options))
+                     _freeze(solver_options), interface)
 
 
 def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
@@ -1536,7 +1685,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
                 solver_options: dict[str, Any] | None = None, scale: bool = True,
                 reduced_order_tol: float = 1e-6, eps: float | None = None,
                 coupling_margin: float = 0.0, max_passes: int = 8, pass_rtol: float = 1e-7,
-                use_cache: bool = True) -> Design:
+                use_cache: bool = True, interface: str = "direct") -> Design:
     """H∞ synthesis by bounded-real-lemma LMIs (elimination form); see the module docstring.
 
     Parameters
@@ -1574,6 +1723,12 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
         Rescaling passes of the γ_opt computation and their relative stopping tolerance.
     use_cache : bool, default True
         Reuse compiled cvxpy problems of the same sizes.
+    interface : {"direct", "cvxpy"}, default "direct"
+        How Clarabel is called: ``"direct"`` hands it the conic data of the affine SDPs
+        (``A x + s = b``, PSD triangle cones) without cvxpy, which saves cvxpy's per-solve
+        parameter substitution and unpacking (~3 ms per SDP); ``"cvxpy"`` goes through
+        the DPP-compiled cvxpy problems. Same data, same iterates (tested). Every other
+        solver always goes through cvxpy.
 
     Returns
     -------
@@ -1602,6 +1757,6 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
         P, nmeas, ncon, solver=solver, solver_options=solver_options, backoff=backoff,
         gamma=gamma, scale=scale, reduced_order_tol=reduced_order_tol, eps=eps,
         coupling_margin=coupling_margin, max_passes=max_passes, pass_rtol=pass_rtol,
-        use_cache=use_cache)
+        use_cache=use_cache, interface=interface)
     return syn.solve(P, nmeas, ncon)
 
