@@ -503,10 +503,10 @@ def test_gamma_retry_after_solver_failure():
     MaxIterations) is retried once with more iterations and 1e-7 tolerances."""
     P = seed_plant(0.1)
     ref = hinfsyn(P, 1, 1, method="riccati").gamma_opt
+    # after the retry the controller stage uses the retry options too (with the 8-iteration
+    # cap its LMIs stop short), so the requested backoff is reached without a warning
     with warnings.catch_warnings():
-        # the 8-iteration cap also limits the controller stage, which then stops at a
-        # larger backoff and says so (UserWarning); only the γ_opt retry is tested here
-        warnings.simplefilter("ignore", UserWarning)
+        warnings.simplefilter("error", UserWarning)
         d = hinfsyn_lmi(P, 1, 1, solver_options={"max_iter": 8})
     assert d.info["gamma_retry"] is not None
     assert d.info["gamma_retry"]["first_status"] == "user_limit"

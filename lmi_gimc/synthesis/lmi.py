@@ -40,7 +40,8 @@ seed: 4e-2). Three devices give the infimum to ~1e-7 instead:
 3. *Rescaling passes*: after each solve the variables are rescaled by a congruence with
    the square root of the solution (``_expand_factor``), each LMI in its own coordinates,
    and the problem is solved again; the passes stop when γ changes by less than
-   ``pass_rtol`` relative.
+   ``pass_rtol`` relative (default 1e-6, the floor of the stated accuracy: smaller changes
+   cannot improve it; at n = 24, 1e-7 cost three more passes, each moving γ < 1e-6).
 
 These LMIs are solved non-strictly (margin 0: ``γ_opt`` is an infimum, and a margin as
 small as ``1e-9·‖data‖`` moved it by 1e-3 on a discretised seed problem).
@@ -56,9 +57,11 @@ The delivered controller (conditioning)
 ---------------------------------------
 Near ``γ_opt`` the controllers have poles running off to infinity, so the controller is
 designed at ``γ_b = (1 + backoff)·γ_opt`` (default backoff 0.01) or at an explicit
-``gamma=``. It is reached by a short homotopy in γ (:func:`_homotopy`): a first level ten
-times further from γ_opt (``e = γ/γ_opt − 1 = 10·backoff``, at most 1), then steps ×0.1 in
-``e`` (×0.2 for singular problems, whose limit form has elimination levels), shortened
+``gamma=``. It is reached by a short homotopy in γ (:func:`_homotopy`): one level further
+from γ_opt (``e = γ/γ_opt − 1`` = the target's ``e`` divided by the step ratio, at most 1),
+then steps ×0.1 in ``e`` (×0.2 for singular problems, whose limit form has elimination
+levels: a first level 5× the backoff; 10× gave the seed controllers with 5× faster poles
+and a third step, measured), shortened
 after a failure. Each step is solved in the coordinates of the previous solution, with a
 trust region there that bounds the controller gain, and each step's controller is verified
 independently (closed loop stable, exact norm ≤ level); it is designed 5 % of the way
@@ -157,7 +160,9 @@ from ..systems import (
     balance_io,
     balance_states,
     is_continuous,
+    lft,
     partition,
+    stability_margin,
     statespace,
 )
 from .result import Design, verify_controller
@@ -272,11 +277,19 @@ def _raw_report(raw: Any) -> dict[str, Any]:
 # ----------------------------------------------------------------------------------------
 # compiled affine SDPs
 # ----------------------------------------------------------------------------------------
+def _entries(m: int) -> int:
+    """Entries of the data of one cone: ``m > 0`` an m × m PSD block, ``m < 0`` a
+    second-order cone of dimension ``−m``."""
+    return m * m if m > 0 else -m
+
+
 class _AffineSDP:
     """``minimise x[-1]`` subject to ``G_i(x) = G_i0 + Σ_k x_k G_ik ⪰ 0``, DPP-compiled.
 
     The data ``G_ik`` (shape ``(m_i², nvar)``) and ``G_i0`` (``m_i²``) are cvxpy
-    Parameters, so a re-solve with new numbers reuses the canonicalisation.
+    Parameters, so a re-solve with new numbers reuses the canonicalisation. A size
+    ``m_i < 0`` is a second-order cone instead: ``G_i(x) = (t, v)`` (vectors of length
+    ``−m_i``) with ``‖v‖ ≤ t``.
     """
 
     def __init__(self, sizes: tuple[int, ...], nvar: int):
@@ -285,10 +298,14 @@ class _AffineSDP:
         self.sizes = sizes
         self.nvar = nvar
         self.x = cp.Variable(nvar)
-        self.F = [cp.Parameter((m * m, nvar)) for m in sizes]
-        self.f = [cp.Parameter(m * m) for m in sizes]
+        self.F = [cp.Parameter((_entries(m), nvar)) for m in sizes]
+        self.f = [cp.Parameter(_entries(m)) for m in sizes]
         self.constraints = []
         for m, F, f in zip(sizes, self.F, self.f, strict=True):
+            if m < 0:  # second-order cone (t, v): ‖v‖ ≤ t
+                v = F @ self.x + f
+                self.constraints.append(cp.SOC(v[0], v[1:]))
+                continue
             M = cp.reshape(F @ self.x + f, (m, m), order="F")
             self.constraints.append((M + M.T) / 2 >> 0)
         self.problem = cp.Problem(cp.Minimize(self.x[nvar - 1]), self.constraints)
@@ -309,8 +326,8 @@ class _AffineSDP:
             return 0.0
         t0 = time.perf_counter()
         for m, F, f in zip(self.sizes, self.F, self.f, strict=True):
-            f.value = np.zeros(m * m)
-            F.value = np.zeros((m * m, self.nvar))
+            f.value = np.zeros(_entries(m))
+            F.value = np.zeros((_entries(m), self.nvar))
         self.problem.get_problem_data(solver, enforce_dpp=True, solver_opts=options)
         self._prepared_for = solver
         return time.perf_counter() - t0
@@ -331,8 +348,9 @@ class _AffineSDP:
                 f"cvxpy/{solver} rejected the problem or its options: {err}",
                 status="solver_error", hint="check solver_options") from err
         for (G0, Gk), m, F, f in zip(data, self.sizes, self.F, self.f, strict=True):
-            f.value = np.asarray(G0, dtype=float).reshape(m * m, order="F")
-            F.value = np.asarray(Gk, dtype=float).reshape(self.nvar, m * m).T
+            k = _entries(m)
+            f.value = np.asarray(G0, dtype=float).reshape(k, order="F")
+            F.value = np.asarray(Gk, dtype=float).reshape(self.nvar, k).T
         # clear what the previous solve left (values are set anew by unpack_results, or
         # stay None on failure)
         self.x.value = None
@@ -438,9 +456,14 @@ class _ClarabelSDP:
         settings = self._settings(options)
         cols_b, cols_A, cones = [], [], []
         for (G0, Gk), m in zip(data, self.sizes, strict=True):
-            r, c, w = _svec_index(m)
             G0 = np.asarray(G0, dtype=float)
             Gk = np.asarray(Gk, dtype=float)
+            if m < 0:  # second-order cone: G0 + Σ x_k G_k = (t, v), ‖v‖ ≤ t
+                cols_b.append(G0)
+                cols_A.append(-Gk.T)
+                cones.append(clarabel.SecondOrderConeT(-m))
+                continue
+            r, c, w = _svec_index(m)
             cols_b.append(w * 0.5 * (G0[r, c] + G0[c, r]))
             cols_A.append(-(w[:, None] * 0.5 * (Gk[:, r, c] + Gk[:, c, r]).T))
             cones.append(clarabel.PSDTriangleConeT(m))
@@ -906,8 +929,11 @@ def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_ca
                max_passes: int, pass_rtol: float, expand_floor_rel: float) -> dict[str, Any]:
     """γ_opt by the limit form and rescaling passes (see the module docstring).
 
-    The value is the lowest γ among the passes with status "optimal" (or, if there is
-    none, among the acceptable "optimal_inaccurate" ones, see :func:`_acceptable`).
+    The value is the lowest γ among the acceptable passes ("optimal", or
+    "optimal_inaccurate" with a small gap and residuals, see :func:`_acceptable`).
+    Preferring "optimal" passes (as an earlier version did) kept an early pass 4.5e-6
+    above the Riccati optimum on SP 3.8 while later "AlmostSolved" passes were within
+    4e-7 of it, outside the stated accuracy (3.5e-6).
     """
     LR = np.eye(st.R.r)
     LS = np.eye(st.S.r)
@@ -942,8 +968,7 @@ def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_ca
             LR = LR @ _expand_factor(res["Rt"], expand_floor_rel)
         if st.S.r:
             LS = LS @ _expand_factor(res["St"], expand_floor_rel)
-    pool = [r for r in solved if r["status"] == "optimal"] or [
-        r for r in solved if _acceptable(r)]
+    pool = [r for r in solved if _acceptable(r)]
     if not pool:
         raise _status_error(res if not solved else solved[-1], "gamma_opt LMI", solver)
     best = min(pool, key=lambda r: r["gamma"])
@@ -995,7 +1020,7 @@ def _bblock(rows: list[list[np.ndarray]], batch: int) -> np.ndarray:
 def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver: str,
                   options: dict, use_cache: bool) -> dict[str, Any]:
     """minimise x[-1] s.t. each ``M0 + Σ x_k M_k ⪰ 0`` (through the compiled cache)."""
-    sizes = tuple(M0.shape[0] for M0, _ in blocks)
+    sizes = tuple(M0.shape[0] if M0.ndim == 2 else -M0.shape[0] for M0, _ in blocks)
     sdp, cached = _get_sdp(sizes, nvar, use_cache, solver)
     res = sdp.solve(blocks, solver, options)
     res["cached"] = cached
@@ -1054,8 +1079,19 @@ def _fi_step(b: PlantBlocks, gamma: float, G: np.ndarray, rho: float, discrete: 
         return _bblock([[tI * np.eye(nu), WL], [T(WL), tI * np.eye(n + nw)]], x.shape[0])
 
     M0, Mk = _affine(brl, nvar)
-    blocks = [(M0 - _margin(eps, M0) * np.eye(M0.shape[0]), Mk), _affine(trust, nvar),
-              _affine(norm, nvar)]
+    if nu == 1:
+        # one control: ‖[Ŵ, L]‖₂ is the Euclidean norm of a row, a second-order cone
+        # (same optimum as the PSD block below, a cone of n + nw + 1 entries instead of
+        # (n + nw + 1)(n + nw + 2)/2 in Clarabel's KKT system)
+        def soc(x):
+            _, W, L, t = unpack(x)
+            return np.concatenate([t[:, None], W[:, 0, :], L[:, 0, :]], axis=1)
+
+        out = soc(np.vstack([np.zeros((1, nvar)), np.eye(nvar)]))
+        nb = (out[0], out[1:] - out[0][None])
+    else:
+        nb = _affine(norm, nvar)
+    blocks = [(M0 - _margin(eps, M0) * np.eye(M0.shape[0]), Mk), _affine(trust, nvar), nb]
     res = _solve_affine(blocks, nvar, solver, options, use_cache)
     if res["x"] is not None:
         R, W, L, t = (v[0] for v in unpack(res["x"][None]))
@@ -1276,7 +1312,8 @@ def _homotopy(step, gamma_opt: float, gamma_b: float, *, e0: float | None = None
     """Walk γ = (1 + e)·γ_opt from ``e0`` down to the target ``γ_b``.
 
     ``step(γ)`` returns ``(verified result or None, reason of a failure)``. ``e0`` defaults
-    to ten times the target's ``e`` (at most 1): one solve well inside the feasible set,
+    to the target's ``e`` divided by ``ratio`` (at most 1): one solve well inside the
+    feasible set,
     whose solution gives the coordinates (and the trust region) of the next one.
 
     While no level has been reached, each failure moves 4× further from γ_opt (at most
@@ -1289,7 +1326,7 @@ def _homotopy(step, gamma_opt: float, gamma_b: float, *, e0: float | None = None
     """
     target = gamma_b / gamma_opt - 1.0 if gamma_opt > 0 else 0.0
     if e0 is None:
-        e0 = min(1.0, 10.0 * target) if target > 0 else 1.0
+        e0 = min(1.0, target / ratio) if target > 0 else 1.0
     e_ok = None
     e = max(e0, target)
     r = ratio
@@ -1362,7 +1399,7 @@ class LmiSynthesizer:
                  gamma: float | None = None, scale: bool = True,
                  reduced_order_tol: float = 1e-6, eps: float | None = None,
                  coupling_margin: float = 0.0, max_passes: int = 8,
-                 pass_rtol: float = 1e-7, use_cache: bool = True, interface: str = "direct"):
+                 pass_rtol: float = 1e-6, use_cache: bool = True, interface: str = "direct"):
         if dt_kind not in ("continuous", "discrete"):
             raise SystemError_(f"dt_kind must be 'continuous' or 'discrete', got {dt_kind!r}")
         self.dims = (int(n), int(nw), int(nu), int(nz), int(ny))
@@ -1455,6 +1492,8 @@ class LmiSynthesizer:
                                    _RETRY_OPTIONS["max_iter"])
             retry = {"first_error": str(err), "first_status": err.status, "options": opts}
             g = _gamma_opt(st, **g_kw, **{**common, "options": opts})
+            # the controller stage faces the same numerics: it uses the retry options too
+            common["options"] = opts
         gamma_opt = g["gamma"]
         if self.gamma is not None:
             gamma_b = self.gamma
@@ -1478,7 +1517,7 @@ class LmiSynthesizer:
             # Clarabel's LDLᵀ (another elimination order) returned FI solutions whose
             # controllers missed the level by 0.2-1 % and the seed fell back to 2.4 %
             # backoff (measured); with the complete pattern all three steps verify
-            fi_kw = dict(kw, options={**self.solver_options, "input_sparse_dropzeros": False})
+            fi_kw = dict(kw, options={**kw["options"], "input_sparse_dropzeros": False})
         # z is scaled by 1/γ_opt for the reconstruction (γ_opt -> 1: the LMIs are then
         # homogeneous in size whatever the units of z); the levels scale the same way
         zs = 1.0 / gamma_opt if gamma_opt > 0 else 1.0
@@ -1489,17 +1528,38 @@ class LmiSynthesizer:
         # R̂ ⪰ 1e-2·I in the coordinates of the previous solution (R may shrink 100×/step)
         state: dict[str, Any] = {"G": np.eye(n), "rho": 1e-6}
 
+        successes: list[dict[str, Any]] = []
+
+        def verified(out) -> bool:
+            """Verify ``out`` (closed loop stable, exact norm ≤ its level) once."""
+            if out["verification"] is None:
+                v = verify_controller(P, out["K"], nmeas, ncon)
+                out["verification"] = v
+                out["gamma_verified"] = v["gamma"]
+            v, gam = out["verification"], out["gamma_target"]
+            if not (v["stable"] and v["gamma"] <= gam * (1 + 1e-6)):
+                state["reason"] = (f"verification: stable={v['stable']}, "
+                                   f"norm/target={v['gamma'] / gam:.8g}")
+                return False
+            return True
+
         def accept(AK, BK, CK, DK, gam, extra):
             if route == "oe":
                 AK, BK, CK, DK = AK.T, CK.T, BK.T, DK.T
             K = _map_back(AK, BK, CK, DK, D22s, sc, P.dt)
-            v = verify_controller(P, K, nmeas, ncon)
-            if not (v["stable"] and v["gamma"] <= gam * (1 + 1e-6)):
-                state["reason"] = (f"verification: stable={v['stable']}, "
-                                   f"norm/target={v['gamma'] / gam:.8g}")
+            out = {"K": K, "gamma_target": gam, "gamma_verified": None,
+                   "verification": None, **extra}
+            if gam > gamma_b * (1 + 1e-12) and not state.get("eager"):
+                # an intermediate level: only its coordinates are used by the next step,
+                # so it is checked for closed-loop stability now and verified in full
+                # only if it has to be delivered (a later level failed)
+                if not stability_margin(lft(P, K, nmeas, ncon)) > 0:
+                    state["reason"] = "verification: closed loop unstable"
+                    return None
+            elif not verified(out):
                 return None
-            return {"K": K, "gamma_target": gam, "gamma_verified": v["gamma"],
-                    "verification": v, **extra}
+            successes.append(out)
+            return out
 
         def step(gam):
             # design inside the level, by 5 % of its distance to γ_opt (at least 1e-4
@@ -1577,6 +1637,21 @@ class LmiSynthesizer:
         # near-singular problems (limit-form levels > 0) need shorter steps
         ratio = 0.2 if (st.R.levels or st.S.levels) else 0.1
         best, hlog = _homotopy(step_logged, gamma_opt, gamma_b, ratio=ratio)
+        # deliver the lowest level whose controller verifies (intermediate levels were
+        # only checked for stability while the homotopy went on)
+        best = next((out for out in reversed(successes) if verified(out)), None)
+        if best is None and successes:
+            # none of them verifies (e.g. solves cut short by a low max_iter): walk again,
+            # verifying every level, so that failures move the walk further from γ_opt
+            state.update(G=np.eye(n), rho=1e-6, eager=True)
+            successes.clear()
+            _, hlog2 = _homotopy(step_logged, gamma_opt, gamma_b, ratio=ratio)
+            hlog += [{**entry, "eager": True} for entry in hlog2]
+            best = next((out for out in reversed(successes) if verified(out)), None)
+        for entry in hlog:
+            match = [o for o in successes if o["gamma_target"] == entry["gamma"]]
+            if entry["ok"] and match:
+                entry["gamma_verified"] = match[-1]["gamma_verified"]  # None: not needed
         if best is None:
             raise SolverError(
                 "no controller could be reconstructed from the LMI solutions",
@@ -1684,7 +1759,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
                 gamma: float | None = None, solver: str = DEFAULT_SOLVER,
                 solver_options: dict[str, Any] | None = None, scale: bool = True,
                 reduced_order_tol: float = 1e-6, eps: float | None = None,
-                coupling_margin: float = 0.0, max_passes: int = 8, pass_rtol: float = 1e-7,
+                coupling_margin: float = 0.0, max_passes: int = 8, pass_rtol: float = 1e-6,
                 use_cache: bool = True, interface: str = "direct") -> Design:
     """H∞ synthesis by bounded-real-lemma LMIs (elimination form); see the module docstring.
 
