@@ -213,10 +213,10 @@ def test_singular_seed_infimum():
 def test_singular_seed_controller():
     """A verified, stable controller; the backoff actually reached is reported.
 
-    At 1 % backoff the near-optimal controllers of this problem need poles near 5e4 rad/s
+    At 1 % backoff the near-optimal controllers of this problem need poles near 1e4 rad/s
     (W1 = 100 at DC forces |1 − T| ≲ 0.0066 at low frequency while T = G_N Q has to roll
     off with relative degree 3); the reconstruction reaches the 1 % asked (measured: 1 %,
-    three homotopy steps, fastest pole 4.7e4 rad/s); if a level cannot be reached the
+    two homotopy steps, fastest pole 9.9e3 rad/s); if a level cannot be reached the
     lowest verified one is delivered with a warning (checked below with backoff 1e-3).
     """
     P = seed_plant(None)

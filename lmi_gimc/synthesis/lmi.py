@@ -91,7 +91,7 @@ step avoids. ``z`` is scaled by ``1/γ_opt`` for this stage. Two routes:
   bounds the fastest pole.
 
 If the requested ``γ_b`` cannot be reached numerically (the singular seed problem's
-controller at 1 % backoff already has a pole near 5e4 rad/s; at 0.1 % it is out of reach),
+controller at 1 % backoff already has a pole near 1e4 rad/s; at 0.1 % it is out of reach),
 the controller of the lowest verified level is returned with a :class:`UserWarning` and
 ``info["backoff_achieved"]``; with an explicit ``gamma=`` this raises
 :class:`InfeasibleError` instead. ``design.gamma_target`` is always the level the delivered
@@ -115,6 +115,16 @@ cache keyed by the LMI sizes (:class:`LmiSynthesizer`, :func:`compiled_lmi`);
 problem is canonicalised with placeholder data first, so every solve, cold cache or warm,
 takes the same path (parameter substitution, a fresh solver instance, no warm start): the
 result is a pure function of the plant, bit-identical whatever was solved before.
+
+With Clarabel (the default) the affine SDPs go to the solver directly by default
+(``interface="direct"``, :class:`_ClarabelSDP`): their conic form ``A x + s = b`` with PSD
+triangle (and second-order) cones is immediate, so there is nothing to canonicalise and
+cvxpy's per-solve parameter substitution, dual recovery and unpacking (~3 ms per SDP,
+as much as Clarabel itself on the problem files) are not spent. ``interface="cvxpy"``
+keeps the DPP path above (and every other solver uses it); the two are tested to agree.
+Clarabel gets the true sparsity of ``A`` (cvxpy's dense Parameters store every entry,
+zeros included; the true pattern made the KKT factorisations 2–5× cheaper: n = 24 design
+68 s → 12 s), except in the full-information steps of singular problems, see ``fi_kw``.
 
 Solver status
 -------------
@@ -1565,7 +1575,7 @@ class LmiSynthesizer:
             # design inside the level, by 5 % of its distance to γ_opt (at least 1e-4
             # relative), so that the solver's feasibility tolerance cannot push the
             # verified norm above it: the min-gain solutions sit on the boundary of the
-            # BRL, and at the gains of a singular problem (~5e4 rad/s) a residual of
+            # BRL, and at the gains of a singular problem (~1e4-5e4 rad/s) a residual of
             # 1e-8 became 6e-5..3e-4 of norm (seed, 1 % backoff, measured), more than 1e-4
             gd = min(gam * (1 - 1e-4), gamma_opt + (1 - _INNER) * (gam - gamma_opt)) * zs
             try:
