@@ -104,11 +104,14 @@ def _axis_zeros(A, B, C, D, continuous: bool, tall: bool, rtol: float) -> list[c
     return out
 
 
-def check_assumptions(P, nmeas: int, ncon: int, *, rtol: float = 1e-9) -> list[Assumption]:
+def check_assumptions(P, nmeas: int, ncon: int, *, rtol: float = 1e-9,
+                      only_needed_by_all: bool = False) -> list[Assumption]:
     """Check the H∞ assumptions A1–A5 on ``P``; return one :class:`Assumption` per test.
 
     ``rtol`` is the relative tolerance of the rank decisions (singular values below
-    ``rtol·max(1, σ_max)`` count as zero).
+    ``rtol·max(1, σ_max)`` count as zero). ``only_needed_by_all=True`` checks only the
+    assumptions every method needs (stabilisability and detectability; the LMI method
+    checks these before each design, and skips the axis-zero tests, ~1 ms).
 
     Examples
     --------
@@ -135,6 +138,8 @@ def check_assumptions(P, nmeas: int, ncon: int, *, rtol: float = 1e-9) -> list[A
         "all unstable modes observable" if ok else f"unobservable unstable modes {bad}",
         "these unstable modes of P are invisible to the measurement; no controller can "
         "stabilise them", "all"))
+    if only_needed_by_all:
+        return out
 
     r12 = _rank(b.D12, rtol)
     ok = r12 == b.nu

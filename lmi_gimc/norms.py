@@ -61,7 +61,7 @@ def _to_continuous(A, B, C, D):
 
 def _refine(fvec, x0: float, f0: float, lo: float, hi: float, *,
             half: float | None = None, points: int = 33,
-            rounds: int = 40) -> tuple[float, float]:
+            rounds: int = 40, ftol: float = 0.0) -> tuple[float, float]:
     """Maximise ``f`` near ``x0`` inside ``[lo, hi]`` by shrinking grids (vectorised).
 
     ``fvec`` evaluates f on an array. The bracket starts at ``x0 ± half`` (default
@@ -70,7 +70,10 @@ def _refine(fvec, x0: float, f0: float, lo: float, hi: float, *,
     best one (the bracket shrinks 16× per round), until it is below 4 ulps of x0. Returns
     the best point seen (never worse than ``(x0, f0)``). One round costs about as much as
     two or three scalar evaluations, so this is 3–5× cheaper than a golden-section search
-    to the same (ulp-level) accuracy, which sharp resonances (ζ = 1e-4) need.
+    to the same (ulp-level) accuracy, which sharp resonances (ζ = 1e-4) need. With
+    ``ftol > 0`` it also stops once the best point's neighbours (the next bracket) lie
+    within ``ftol·best`` of it: f being smooth, the maximum inside the bracket is then
+    known to about that relative accuracy.
     """
     if half is None:
         half = max(1e-4 * abs(x0), 1e-12)
@@ -86,6 +89,9 @@ def _refine(fvec, x0: float, f0: float, lo: float, hi: float, *,
         if fs[k] > best_f:
             best_x, best_f = float(xs[k]), float(fs[k])
         a, b = xs[max(k - 1, 0)], xs[min(k + 1, points - 1)]
+        if ftol > 0 and fs[k] - min(fs[max(k - 1, 0)], fs[min(k + 1, points - 1)]) <= (
+                ftol * abs(fs[k])):
+            break
     return best_x, best_f
 
 
@@ -207,7 +213,7 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
     mags = np.abs(lam)
     mags = mags[np.isfinite(mags) & (mags > 0)]
     if mags.size:
-        sweep = np.logspace(np.log10(mags.min()) - 2, np.log10(mags.max()) + 2, 400)
+        sweep = np.logspace(np.log10(mags.min()) - 2, np.log10(mags.max()) + 2, 160)
     else:
         sweep = np.zeros(0)
     cand = np.concatenate([[0.0], np.abs(lam), np.abs(lam.imag), sweep])
@@ -221,7 +227,7 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
     if gamma_lb == 0.0:
         return result(0.0, 0.0)
     if math.isfinite(w_peak):
-        w_peak, gamma_lb = _refine(smax, w_peak, gamma_lb, 0.0, math.inf)
+        w_peak, gamma_lb = _refine(smax, w_peak, gamma_lb, 0.0, math.inf, ftol=0.1 * tol)
 
     for _ in range(_MAX_ITER):
         gamma = (1.0 + 2.0 * tol) * gamma_lb
@@ -246,7 +252,7 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
         # the whole interval first (a local maximum: the outer loop certifies the result),
         # then the ulp-level polish around the best point
         best_w, best_v = _refine(smax, float(x0), float(vals[k]), lo, hi, half=math.inf)
-        best_w, best_v = _refine(smax, best_w, best_v, lo, hi)
+        best_w, best_v = _refine(smax, best_w, best_v, lo, hi, ftol=0.1 * tol)
         gamma_lb, w_peak = best_v, best_w
     raise LmiGimcError(  # pragma: no cover - quadratic convergence makes this unreachable
         f"hinf_norm did not converge in {_MAX_ITER} iterations (last bound {gamma_lb:.6g})"

@@ -44,3 +44,13 @@ def test_d21_rank_deficient():
 def test_report_is_readable():
     text = "\n".join(str(a) for a in check_assumptions(seed_plant(None), 1, 1))
     assert "[FAIL] D12 full column rank" in text and "[ok  ] D21 full row rank" in text
+
+
+def test_only_needed_by_all_checks_the_first_two():
+    """The LMI method's quick check: the same two results as the full check, nothing else."""
+    for P in (seed_plant(None), mixed_sensitivity_plant(G_N, ct.tf([1], [1, 0]),
+                                                        ct.tf(0.1, 1))):
+        full = check_assumptions(P, 1, 1)
+        quick = check_assumptions(P, 1, 1, only_needed_by_all=True)
+        assert [a.needed_by for a in quick] == ["all", "all"]
+        assert [(a.name, a.holds) for a in quick] == [(a.name, a.holds) for a in full[:2]]

@@ -411,12 +411,14 @@ DIRECT_CLARABEL = "CLARABEL (direct)"
 @lru_cache(maxsize=64)
 def _svec_index(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Clarabel's ``PSDTriangleConeT`` vectorisation of an m × m symmetric matrix: the
-    upper triangle column by column, off-diagonal entries scaled by √2 (rows, cols, scale)."""
+    upper triangle column by column, off-diagonal entries scaled by √2. Returned as flat
+    indices of ``(i, j)`` and of ``(j, i)`` (row-major) and the scale, ``svec(M) =
+    scale·(M.flat[ij] + M.flat[ji])/2``."""
     # the lower triangle row by row, transposed, is the upper triangle column by column
     lo_rows, lo_cols = np.tril_indices(m)
     rows, cols = lo_cols, lo_rows
     scale = np.where(rows == cols, 1.0, math.sqrt(2.0))
-    return rows, cols, scale
+    return rows * m + cols, cols * m + rows, 0.5 * scale
 
 
 class _ClarabelSDP:
@@ -473,17 +475,24 @@ class _ClarabelSDP:
                 cols_A.append(-Gk.T)
                 cones.append(clarabel.SecondOrderConeT(-m))
                 continue
-            r, c, w = _svec_index(m)
-            cols_b.append(w * 0.5 * (G0[r, c] + G0[c, r]))
-            cols_A.append(-(w[:, None] * 0.5 * (Gk[:, r, c] + Gk[:, c, r]).T))
+            ij, ji, w = _svec_index(m)
+            G0 = G0.reshape(m * m)
+            Gk = Gk.reshape(-1, m * m)
+            cols_b.append(w * (G0[ij] + G0[ji]))
+            cols_A.append((Gk[:, ij] + Gk[:, ji]).T * -w[:, None])
             cones.append(clarabel.PSDTriangleConeT(m))
         Ad = np.vstack(cols_A)
         b = np.concatenate(cols_b)
+        rows, ncol = Ad.shape
+        At = Ad.T
         if options.get("input_sparse_dropzeros", True):
-            A = sp.csc_matrix(Ad)
+            mask = At != 0
+            var, row = np.nonzero(mask)  # column by column: CSC order
+            indptr = np.zeros(ncol + 1, dtype=np.int64)
+            np.cumsum(mask.sum(axis=1), out=indptr[1:])
+            A = sp.csc_matrix((At[var, row], row, indptr), shape=Ad.shape)
         else:  # every entry stored, zeros included
-            rows, ncol = Ad.shape
-            A = sp.csc_matrix((Ad.ravel(order="F"), np.tile(np.arange(rows), ncol),
+            A = sp.csc_matrix((At.ravel(), np.tile(np.arange(rows), ncol),
                                np.arange(0, rows * ncol + 1, rows)), shape=Ad.shape)
         q = np.zeros(self.nvar)
         q[-1] = 1.0
@@ -783,6 +792,8 @@ def _spectral(M: np.ndarray) -> float:
 
 def _margin(eps: float, *mats: np.ndarray) -> float:
     """Strictness margin ``eps·max‖M‖₂`` of an LMI whose data are ``mats``."""
+    if eps == 0:
+        return 0.0
     return eps * max([1e-300] + [_spectral(M) for M in mats])
 
 
@@ -1465,7 +1476,8 @@ class LmiSynthesizer:
         if not (np.all(np.isfinite(P.A)) and np.all(np.isfinite(P.B))
                 and np.all(np.isfinite(P.C)) and np.all(np.isfinite(P.D))):
             raise SystemError_("plant matrices contain NaN or inf")
-        failed = [a for a in check_assumptions(P, nmeas, ncon)[:2] if not a.holds]
+        failed = [a for a in check_assumptions(P, nmeas, ncon, only_needed_by_all=True)
+                  if not a.holds]
         if failed:
             raise AssumptionError(
                 "no controller can stabilise this plant: "
