@@ -444,3 +444,39 @@ def test_exact_norm_is_not_below_the_grid_bound():
     dt = 0.01
     d = hinfsyn_youla(ct.c2d(seed_plant(0.1), dt), 1, 1, basis=FIR(30, dt), tol=TOL)
     assert d.gamma >= d.gamma_opt * (1 - SOLVER_RTOL)
+
+
+@pytest.mark.parametrize("case", ["siso_specs", "mimo"])
+def test_direct_and_cvxpy_interfaces_agree(case):
+    """Clarabel fed the conic data directly solves the same SOCP as through cvxpy.
+
+    SISO with an equality (DC gain), inequalities (peak control) and a second-order-cone
+    spec (high-frequency gain) besides the objective's cones, each binding on its own
+    (grid bound 0.9029 without specs; 0.9207, 0.9154, 0.9571 with each alone); MIMO
+    exercises the PSD triangle cones of the real embedding. Same grid bound to the
+    solver's tolerance (SOLVER_RTOL), and each design verified on its own.
+    """
+    if case == "siso_specs":
+        P, nm, nc = seed_plant(0.1), 1, 1
+        kw = dict(basis=Laguerre(50.0, 8), grid=np.logspace(-2, 4, 80),
+                  specs=[IntegralAction(G_N), PeakControl(bound=5.0, t=np.linspace(0, 1, 21)),
+                         HighFrequencyGain(bound=5.0, omega_min=1e2)])
+    else:
+        G = ct.minreal(ct.ss(ct.tf([[[1.0], [0.5]], [[0.3], [2.0]]],
+                                   [[[1.0, 1.0], [1.0, 2.0]], [[1.0, 3.0], [1.0, 1.0]]])),
+                       verbose=False)
+        P = lg.mixed_sensitivity_plant(G, ct.tf([0.5, 5.0], [1.0, 0.05]), ct.tf([0.1], [1.0]),
+                                       ct.tf([1.0, 2.0], [0.01, 20.0]))
+        nm = nc = 2
+        kw = dict(basis=Laguerre(3.0, 4), grid=np.logspace(-2, 3, 60))
+    d = {i: hinfsyn_youla(P, nm, nc, interface=i, **kw) for i in ("direct", "cvxpy")}
+    a, c = d["direct"], d["cvxpy"]
+    assert a.gamma_opt == pytest.approx(c.gamma_opt, rel=SOLVER_RTOL)
+    for x in d.values():
+        assert x.stable and x.verified
+        assert x.gamma >= x.gamma_opt * (1 - SOLVER_RTOL)
+
+
+def test_bad_interface_is_a_problem_error():
+    with pytest.raises(ProblemError, match="interface"):
+        hinfsyn_youla(seed_plant(0.1), 1, 1, interface="mosek")

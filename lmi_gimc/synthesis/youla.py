@@ -89,6 +89,7 @@ from ..systems import (
     partition,
     statespace,
 )
+from .lmi import _CLARABEL_STATUS, _svec_index
 from .result import Design, verify_controller
 
 __all__ = [
@@ -711,12 +712,169 @@ class _Solution:
     error: Exception | None = None
 
 
+def _norm_rows(H0: np.ndarray, Ht: np.ndarray, T: np.ndarray, bound: float | None,
+               nz: int) -> tuple[np.ndarray, np.ndarray, list]:
+    """Conic rows of ``σ̄(H0_i + Σ_k θ_k Ht_{i,k}) ≤ bound`` (``None``: ≤ β, the last of
+    ``nz`` variables) for Clarabel, ``s = b − A z`` in the cones returned (θ = T x).
+
+    The same constraints as :func:`_norm_constraints`: one second-order cone per
+    frequency for vector responses, else one PSD triangle cone per frequency of the real
+    embedding ``[[βI, Hr], [Hrᵀ, βI]]``.
+    """
+    import clarabel
+
+    F, p, m = H0.shape
+    nth = Ht.shape[1]
+    if F == 0:
+        return np.zeros((0, nz)), np.zeros(0), []
+    if p == 1 or m == 1:
+        q = p * m
+        b0 = H0.reshape(F, q)
+        Am = Ht.reshape(F, nth, q)
+        bb = np.concatenate([b0.real, b0.imag], axis=1)  # (F, 2q)
+        AA = np.concatenate([Am.real, Am.imag], axis=2)  # (F, nth, 2q)
+        AT = np.einsum("fkr,kj->frj", AA, T)  # (F, 2q, nth): v = AT x + bb
+        A = np.zeros((F, 2 * q + 1, nz))
+        b = np.zeros((F, 2 * q + 1))
+        A[:, 1:, :nth] = -AT
+        b[:, 1:] = bb
+        if bound is None:
+            A[:, 0, nth] = -1.0  # t = β
+        else:
+            b[:, 0] = bound
+        return (A.reshape(F * (2 * q + 1), nz), b.reshape(-1),
+                [clarabel.SecondOrderConeT(2 * q + 1)] * F)
+
+    def embed(Z):  # (..., p, m) complex -> (..., 2p, 2m) real
+        top = np.concatenate([Z.real, -Z.imag], axis=-1)
+        bot = np.concatenate([Z.imag, Z.real], axis=-1)
+        return np.concatenate([top, bot], axis=-2)
+
+    E0 = embed(H0)                                # (F, 2p, 2m)
+    Et = np.einsum("fkab,kj->fjab", embed(Ht), T)  # (F, nth, 2p, 2m)
+    n = 2 * (p + m)
+    ij, _, half = _svec_index(n)  # Clarabel's triangle order; the data are symmetric
+    w = 2.0 * half                # 1 on the diagonal, √2 off it
+    M0 = np.zeros((F, n, n))
+    M0[:, :2 * p, 2 * p:] = E0
+    M0[:, 2 * p:, :2 * p] = E0.transpose(0, 2, 1)
+    Mt = np.zeros((F, nth, n, n))
+    Mt[:, :, :2 * p, 2 * p:] = Et
+    Mt[:, :, 2 * p:, :2 * p] = Et.transpose(0, 1, 3, 2)
+    k = len(ij)
+    A = np.zeros((F, k, nz))
+    A[:, :, :nth] = -(Mt.reshape(F, nth, n * n)[:, :, ij] * w).transpose(0, 2, 1)
+    eye = np.where(np.eye(n).reshape(n * n)[ij] > 0, 1.0, 0.0)
+    b = M0.reshape(F, n * n)[:, ij] * w
+    if bound is None:
+        A[:, :, nth] = -eye
+    else:
+        b = b + bound * eye
+    return A.reshape(F * k, nz), b.reshape(-1), [clarabel.PSDTriangleConeT(n)] * F
+
+
+def _solve_direct(H0, Ht, compiled: list[_Compiled], basis, grid, nu, ny, dt,
+                  solver_options, objective: bool, T: np.ndarray, t0: float) -> _Solution:
+    """:func:`_solve` with Clarabel called directly on the conic data (no cvxpy)."""
+    import clarabel
+    import scipy.sparse as sp
+
+    nth = Ht.shape[1]
+    nz = nth + (1 if objective else 0)
+    blocks: list[tuple[np.ndarray, np.ndarray, list]] = []
+    eq_A, eq_b, in_A, in_b = [], [], [], []
+    if objective:
+        blocks.append(_norm_rows(H0, Ht, T, None, nz))
+    for c in compiled:
+        if c.A is not None:
+            A = c.A @ T
+            scale = np.maximum(np.abs(A).max(axis=1), 1e-300)
+            eq_A.append(A / scale[:, None])
+            eq_b.append(c.b / scale)
+        if c.G is not None and c.G.shape[0]:
+            G = c.G @ T
+            scale = np.maximum(np.abs(G).max(axis=1), 1e-300)  # row scaling for the solver
+            in_A.append(G / scale[:, None])
+            in_b.append(c.h / scale)
+        if c.hf is not None:
+            w = _hf_points(c, grid, dt)
+            M0, Mt = _q_responses(basis, w, nu, ny)
+            blocks.append(_norm_rows(M0, Mt, T, float(c.hf.bound), nz))
+    Arows, brows, cones = [], [], []
+    for As, bs, kind in ((eq_A, eq_b, clarabel.ZeroConeT),
+                         (in_A, in_b, clarabel.NonnegativeConeT)):
+        if As:
+            M = np.vstack(As)
+            Arows.append(np.hstack([M, np.zeros((M.shape[0], nz - nth))]))
+            brows.append(np.concatenate(bs))
+            cones.append(kind(M.shape[0]))
+    for A, b, cl in blocks:
+        Arows.append(A)
+        brows.append(b)
+        cones += cl
+    if not Arows:  # nothing to satisfy: θ = 0
+        return _Solution(np.zeros(nth), math.nan, "optimal", time.perf_counter() - t0, 0.0, 0)
+    A = sp.csc_matrix(np.vstack(Arows))
+    b = np.concatenate(brows)
+    q = np.zeros(nz)
+    if objective:
+        q[-1] = 1.0
+    Pq = sp.csc_matrix((nz, nz))
+    t1 = time.perf_counter()
+    base = dict(solver_options or {})
+    attempts = [base] + [{**base, **r} for r in _CLARABEL_RETRIES]
+    solve_time = 0.0
+    error: Exception | None = None
+    status, z, retries = "solver_error", None, 0
+    for k, opts in enumerate(attempts):
+        retries = k
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        try:
+            for key, val in opts.items():
+                if not hasattr(settings, key):
+                    raise ValueError(f"unknown Clarabel setting {key!r}")
+                setattr(settings, key, val)
+        except (TypeError, ValueError) as err:
+            # a bad option is the caller's error, not a numerical failure: no retries
+            return _Solution(None, math.nan, "solver_error", time.perf_counter() - t0,
+                             solve_time, retries, err)
+        ts = time.perf_counter()
+        try:
+            sol = clarabel.DefaultSolver(Pq, q, A, b, cones, settings).solve()
+        except Exception as err:  # noqa: BLE001 - Clarabel raises plain exceptions
+            error = err
+            solve_time += time.perf_counter() - ts
+            status = "solver_error"
+            continue
+        solve_time += time.perf_counter() - ts
+        status = _CLARABEL_STATUS.get(str(sol.status), "solver_error")
+        if status in _ACCEPTED or status in _INFEASIBLE:
+            error = None
+            z = np.asarray(sol.x, dtype=float) if status in _ACCEPTED else None
+            break
+    t2 = time.perf_counter()
+    build = (t1 - t0) + max(0.0, (t2 - t1) - solve_time)
+    ok = status in _ACCEPTED and z is not None
+    th = T @ z[:nth] if ok else None
+    bv = float(z[nth]) if ok and objective else math.nan
+    return _Solution(th, bv, status, build, solve_time, retries, error)
+
+
 def _solve(H0, Ht, compiled: list[_Compiled], basis, grid, nu, ny, dt, solver,
-           solver_options, objective=True) -> _Solution:
-    """Build and solve the SOCP (retrying Clarabel with safer settings on failure)."""
+           solver_options, objective=True, interface: str = "direct") -> _Solution:
+    """Build and solve the SOCP (retrying Clarabel with safer settings on failure).
+
+    With Clarabel and ``interface="direct"`` the conic data go to Clarabel without cvxpy
+    (:func:`_solve_direct`: no canonicalisation at each refinement iteration); otherwise
+    through cvxpy.
+    """
     t0 = time.perf_counter()
     nth = Ht.shape[1]
     T = _preconditioner(Ht)
+    if interface == "direct" and str(solver).upper() == "CLARABEL":
+        return _solve_direct(H0, Ht, compiled, basis, grid, nu, ny, dt, solver_options,
+                             objective, T, t0)
     x = cp.Variable(nth)
     cons = []
     beta = cp.Variable()
@@ -765,13 +923,14 @@ def _solve(H0, Ht, compiled: list[_Compiled], basis, grid, nu, ny, dt, solver,
     return _Solution(th, bv, status, build, solve_time, retries, error)
 
 
-def _diagnose(compiled, H0, Ht, basis, grid, nu, ny, dt, solver, solver_options):
+def _diagnose(compiled, H0, Ht, basis, grid, nu, ny, dt, solver, solver_options,
+              interface: str = "direct"):
     """Names of the specifications responsible for infeasibility."""
     def feasible(subset):
         if not subset:
             return True
         sol = _solve(H0, Ht, subset, basis, grid, nu, ny, dt, solver, solver_options,
-                     objective=False)
+                     objective=False, interface=interface)
         return sol.status in _ACCEPTED
     alone = [c.name for c in compiled if not feasible([c])]
     if alone:
@@ -876,6 +1035,7 @@ def hinfsyn_youla(
     solver: str = "CLARABEL",
     solver_options: dict[str, Any] | None = None,
     minimal_tol: float = 1e-12,
+    interface: str = "direct",
 ) -> Design:
     """H∞ design of the Youla parameter over a stable basis, by SOCP on a refined grid.
 
@@ -908,6 +1068,11 @@ def hinfsyn_youla(
         Number of points of the default grid.
     solver, solver_options
         cvxpy solver name (default Clarabel) and keyword options.
+    interface : {"direct", "cvxpy"}
+        With Clarabel, ``"direct"`` (default) hands it the conic data of the SOCP without
+        cvxpy (the program changes at every refinement iteration, and cvxpy's
+        canonicalisation was ~15 % of a design); ``"cvxpy"`` builds the cvxpy problem.
+        Other solvers always go through cvxpy.
     minimal_tol : float
         Relative Hankel-singular-value tolerance of :func:`minimal_realization` applied
         to ``Qy``. The reduction is used only if its H∞ error bound, amplified by
@@ -954,6 +1119,9 @@ def hinfsyn_youla(
         )
     if not (0 < tol < 1):
         raise ProblemError(f"tol must be in (0, 1), got {tol}", key="tol")
+    if interface not in ("direct", "cvxpy"):
+        raise ProblemError(f"interface must be 'direct' or 'cvxpy', got {interface!r}",
+                           key="interface")
     if int(max_iter) < 1:
         raise ProblemError(f"max_iter must be >= 1, got {max_iter}", key="max_iter")
     if basis is None:
@@ -980,6 +1148,11 @@ def hinfsyn_youla(
                         int(np.clip(5 * len(finite), 1000, 3000)))
 
     P22 = _p22(Ps, nmeas, ncon, dense)
+    # dense-grid responses of the affine closed loop (None: too large, use the realised
+    # loop at each iteration instead)
+    dense_affine = None
+    if dense.size * basis.n_functions * nu * ny * b.nz * b.nw <= 4_000_000:
+        dense_affine = closed_loop_responses(Ps, nmeas, ncon, basis, dense)
     history: list[dict[str, Any]] = []
     build_total = solve_total = 0.0
     retries = 0
@@ -988,13 +1161,14 @@ def hinfsyn_youla(
     last = None  # (theta, beta, status, Qy, K, gamma_exact, grid)
     for it in range(1, int(max_iter) + 1):
         H0, Ht = closed_loop_responses(Ps, nmeas, ncon, basis, grid_now)
-        sol = _solve(H0, Ht, compiled, basis, grid_now, nu, ny, dt, solver, solver_options)
+        sol = _solve(H0, Ht, compiled, basis, grid_now, nu, ny, dt, solver, solver_options,
+                     interface=interface)
         build_total += sol.build_time
         solve_total += sol.solve_time
         retries += sol.retries
         if sol.status in _INFEASIBLE:
             names, why = _diagnose(compiled, H0, Ht, basis, grid_now, nu, ny, dt, solver,
-                                   solver_options)
+                                   solver_options, interface)
             raise InfeasibleError(
                 "the Youla SOCP is infeasible: specification(s) " + ", ".join(names)
                 + f" {why}", status=sol.status,
@@ -1022,7 +1196,13 @@ def hinfsyn_youla(
         # cross-check on the dense grid: hinf_norm can miss an interior peak when its
         # first lower bound is ‖D‖ (the ω = ∞ / Nyquist value, where the SOCP optimum
         # often sits); refinement is driven by the larger of the two
-        sig = _sigma(frequency_response(CL, dense))
+        # (σ̄ of the affine form P11 + P12 Qy P21 on the dense grid: the same function as
+        # the realised loop's response, from the plant's and the basis's responses,
+        # computed once per design — 10× cheaper per iteration than the realised loop)
+        if dense_affine is None:
+            sig = _sigma(frequency_response(CL, dense))
+        else:
+            sig = _sigma(dense_affine[0] + np.einsum("fkab,k->fab", dense_affine[1], theta))
         k = int(np.argmax(sig))
         dense_max = float(sig[k])
         if sig[k] > gamma_exact * (1 + 1e-9):
