@@ -22,7 +22,7 @@ memory is measured per process. Results go to stdout (markdown) and to ``--out``
 Usage::
 
     python benchmarks/run.py [--quick] [--repeats 5] [--out benchmarks/RESULTS.md]
-                             [--skip dkpy,slycot] [--timeout 200] [--sizes 6,12,24,48]
+                             [--skip dkpy,slycot] [--timeout 900] [--sizes 6,12,24,48]
 """
 
 from __future__ import annotations
@@ -913,9 +913,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="comma list of tools/sections to skip: dkpy, slycot, youla, "
                          "scaling, memory")
     ap.add_argument("--timeout", type=float, default=None,
-                    help="seconds before a cell's worker is killed (200; quick 60)")
+                    help="seconds before a cell's worker is killed (900; quick 60)")
     ap.add_argument("--sizes", default=None, help="scaling sizes n (default 6,12,24,48)")
-    ap.add_argument("--size-limit", type=float, default=10.0,
+    ap.add_argument("--size-limit", type=float, default=60.0,
                     help="do not run a larger n after a run took longer than this (s)")
     ap.add_argument("--budget", type=float, default=20.0,
                     help="scaling cells stop repeating after this many seconds")
@@ -926,7 +926,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.repeats is None:
         args.repeats = 1 if quick else 5
     if args.timeout is None:
-        args.timeout = 60.0 if quick else 200.0
+        # the LMI design at n = 48 takes ~5 min (measured 308 s): a cell is killed only
+        # well beyond that
+        args.timeout = 60.0 if quick else 900.0
     skip = {s.strip().lower() for s in args.skip.split(",") if s.strip()}
     sizes = ([6] if quick else [6, 12, 24, 48]) if args.sizes is None else \
         [int(s) for s in args.sizes.split(",")]
