@@ -669,11 +669,12 @@ def best_known(pk: str, results) -> tuple[float | None, str]:
 
 def split_section(prob_keys, results) -> list[str]:
     lines = ["## LMI compile/solve split", "",
-             "Medians over the timed runs of the default lmi design (after the warm-up, so "
-             "cvxpy's canonicalisation is cached: *compile* is then the parameter "
-             "substitution and problem-data extraction). *other*: total − compile − solve − "
-             "verify (plant scaling, LMI data, controller reconstruction, the homotopy's "
-             "own checks). The first (cold) call in a fresh process is in the memory table.",
+             "Medians over the timed runs of the default lmi design (Clarabel called "
+             "directly: *compile* is the assembly of the conic data; with "
+             "interface='cvxpy' it would be cvxpy's parameter substitution). *other*: "
+             "total − compile − solve − verify (plant scaling, LMI data, controller "
+             "reconstruction, the homotopy's own checks). The first (cold) call in a fresh "
+             "process is in the memory table.",
              "", "| problem | total (s) | compile (s) | solve (s) | verify (s) | other (s) | "
                  "SDP solves |", "|---|---|---|---|---|---|---|"]
     for pk in prob_keys:
@@ -751,8 +752,8 @@ def youla_section(grids, bases, results) -> list[str]:
     lines = ["## Youla SOCP build + solve time", "",
              "Seed, regular (W2 = 0.1); one SOCP (`max_iter=1`: no grid refinement), "
              "Laguerre basis with pole 50 rad/s plus the constant term; grid from "
-             "`default_grid` plus ω = 0 and ω = ∞. *build*: frequency responses, cvxpy "
-             "problem and canonicalisation (`info['compile_time']`); *solve*: Clarabel "
+             "`default_grid` plus ω = 0 and ω = ∞. *build*: frequency responses and the "
+             "conic data handed to Clarabel (`info['compile_time']`); *solve*: Clarabel "
              "(`info['solve_time']`); *whole call*: also the exact verification. Medians "
              "after one warm-up.", ""]
     for title, key, values, fixed in (
@@ -784,7 +785,7 @@ def memory_section(mem_problems, mem_methods, results) -> list[str]:
              "libraries, 0 when the call stays below the import high-water mark); "
              "*tracemalloc peak*: Python-level allocations (numpy arrays included, native "
              "solver memory excluded) during a second call. *first call*: the time of that "
-             "first (cold) call, cvxpy canonicalisation included.", "",
+             "first (cold) call (for dkpy, cvxpy's canonicalisation included).", "",
              "| problem | method | first call (s) | peak RSS (MiB) | Δ RSS (MiB) | "
              "tracemalloc peak (MiB) |", "|---|---|---|---|---|---|"]
     for pk, plabel in mem_problems:
@@ -838,9 +839,25 @@ def summary_section(headline, results, prob_keys, exponents) -> list[str]:
                 gb = b["gamma"] if b["stable"] else math.inf
                 closer.append(ga < gb)
         fast = sum(r >= 10.0 for r in rs.values())
+        # both at once, by the default lmi or by the lmi with backoff 1e-3 (the backoff is
+        # the user's trade between the gap and the controller's conditioning)
+        both = []
+        for pk in rs:
+            b = results.get(f"cmp:{pk}:dkpy", {})
+            if not b.get("ok"):
+                continue
+            gb = b["gamma"] if b["stable"] else math.inf
+            tb = _median_time(b)
+            met = [m for m in ("lmi", "lmi_b3")
+                   if (a := results.get(f"cmp:{pk}:{m}", {})).get("ok") and a["stable"]
+                   and a["gamma"] < gb and tb >= 10.0 * _median_time(a)]
+            both.append(f"{PROBLEMS[pk][0]}: " + (" and ".join(METHODS[m][0] for m in met)
+                                                  if met else "neither"))
         lines.append(f"- target \"≥ 10× faster than dkpy's LMI\": met on {fast} of {len(rs)} "
                      f"problems; \"closer to the optimum\" (exact γ reached by the default lmi "
                      f"below dkpy's): {sum(closer)} of {len(closer)}.")
+        lines.append("- both (≥ 10× faster than dkpy's defaults *and* a lower exact γ) by: "
+                     + "; ".join(both) + ".")
     if exponents:
         lines.append("- fitted growth exponent of the design time (time ∝ n^p): "
                      + "; ".join(f"{k} p = {v}" for k, v in exponents.items()) + ".")
@@ -859,7 +876,8 @@ def notes_section(args) -> list[str]:
         "## Settings and notes", "",
         "- lmi: `hinfsyn(P, nmeas, ncon, method=\"lmi\")` with its defaults (CLARABEL, "
         "controller at (1 + backoff)·γ_opt with backoff 1e-2, rescaling passes to "
-        "pass_rtol 1e-7), and once more with backoff 1e-3. Its time includes its own exact "
+        "pass_rtol 1e-6, Clarabel called directly on the conic data), and once more with "
+        "backoff 1e-3. Its time includes its own exact "
         "verification of the controller (`verify_time`); the other tools' times do not "
         "include the verification done here.",
         "- riccati: Glover–Doyle γ-bisection to gtol 1e-6, central controller at "
