@@ -566,3 +566,25 @@ def test_unknown_clarabel_setting_is_a_solver_error(interface):
 def test_bad_interface_is_rejected():
     with pytest.raises(LmiGimcError, match="interface"):
         hinfsyn_lmi(seed_plant(0.1), 1, 1, interface="mosek-fusion")
+
+
+@pytest.mark.parametrize("which", ["seed_w2_0.1", "sp_3_8"])
+def test_regular_problems_take_two_homotopy_steps(which):
+    """On regular problems the homotopy is one intermediate level (10× the backoff) and the
+    target, both accepted (measured on every backoff from 5e-3 to 5e-2).
+
+    Guards the intermediate-level check (closed-loop stability only): a stability test
+    with a relative threshold once rejected SP 3.8's intermediate controller (a slow weight
+    pole at −1e-4 against controller poles at 1e5) and the walk took six steps.
+    """
+    if which == "sp_3_8":
+        from lmi_gimc import load_problem, problem_plant
+
+        P, nmeas, ncon, _ = problem_plant(load_problem(_PROBLEMS / "sp_example_3_8_mimo.toml"))
+    else:
+        P, nmeas, ncon = seed_plant(0.1), 1, 1
+    d = hinfsyn_lmi(P, nmeas, ncon)
+    _check_design(d)
+    steps = d.info["homotopy"]
+    assert [s["ok"] for s in steps] == [True, True]
+    assert steps[-1]["gamma"] == pytest.approx(1.01 * d.gamma_opt, rel=1e-12)

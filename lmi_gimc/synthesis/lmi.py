@@ -170,9 +170,7 @@ from ..systems import (
     balance_io,
     balance_states,
     is_continuous,
-    lft,
     partition,
-    stability_margin,
     statespace,
 )
 from .result import Design, verify_controller
@@ -1575,7 +1573,12 @@ class LmiSynthesizer:
                 # an intermediate level: only its coordinates are used by the next step,
                 # so it is checked for closed-loop stability now and verified in full
                 # only if it has to be delivered (a later level failed)
-                if not stability_margin(lft(P, K, nmeas, ncon)) > 0:
+                # (on the scaled design plant, D22 = 0: the same closed-loop eigenvalues
+                # as lft(P, K), without building it)
+                # (the criterion of systems.stability_margin: max Re λ < 0, |λ| < 1)
+                Acl = np.block([[b.A + b.B2 @ DK @ b.C2, b.B2 @ CK], [BK @ b.C2, AK]])
+                lam = np.linalg.eigvals(Acl)
+                if not (np.max(np.abs(lam)) < 1 if discrete else np.max(lam.real) < 0):
                     state["reason"] = "verification: closed loop unstable"
                     return None
             elif not verified(out):
