@@ -1552,6 +1552,12 @@ class LmiSynthesizer:
 
         def verified(out) -> bool:
             """Verify ``out`` (closed loop stable, exact norm ≤ its level) once."""
+            if out["K"] is None:  # the controller of the original plant, built when needed
+                try:
+                    out["K"] = _map_back(*out["raw"], D22s, sc, P.dt)
+                except SystemError_ as err:
+                    state["reason"] = f"SystemError_: {err}"
+                    return False
             if out["verification"] is None:
                 v = verify_controller(P, out["K"], nmeas, ncon)
                 out["verification"] = v
@@ -1566,9 +1572,8 @@ class LmiSynthesizer:
         def accept(AK, BK, CK, DK, gam, extra):
             if route == "oe":
                 AK, BK, CK, DK = AK.T, CK.T, BK.T, DK.T
-            K = _map_back(AK, BK, CK, DK, D22s, sc, P.dt)
-            out = {"K": K, "gamma_target": gam, "gamma_verified": None,
-                   "verification": None, **extra}
+            out = {"K": None, "raw": (AK, BK, CK, DK), "gamma_target": gam,
+                   "gamma_verified": None, "verification": None, **extra}
             if gam > gamma_b * (1 + 1e-12) and not state.get("eager"):
                 # an intermediate level: only its coordinates are used by the next step,
                 # so it is checked for closed-loop stability now and verified in full
