@@ -451,6 +451,41 @@ def closed_loop_responses(P, nmeas: int, ncon: int, basis: Basis, omega):
 # ---------------------------------------------------------------------------------------
 # constraint builders (vectorised over frequency)
 # ---------------------------------------------------------------------------------------
+def _real_vectors(H0: np.ndarray, Ht: np.ndarray, T: np.ndarray):
+    """Vector responses (``nz = 1`` or ``nw = 1``) as real stacks in x (θ = T x):
+    ``bb`` (F, 2q) and ``AT`` (F, 2q, nx) with the response ``bb + AT x`` (real parts, then
+    imaginary parts)."""
+    F, p, m = H0.shape
+    q = p * m
+    b0 = H0.reshape(F, q)
+    Am = Ht.reshape(F, Ht.shape[1], q)
+    bb = np.concatenate([b0.real, b0.imag], axis=1)  # (F, 2q)
+    AA = np.concatenate([Am.real, Am.imag], axis=2)  # (F, nθ, 2q)
+    return bb, np.einsum("fkr,kj->frj", AA, T)
+
+
+def _embedded_blocks(H0: np.ndarray, Ht: np.ndarray, T: np.ndarray):
+    """Matrix responses as the symmetric real embeddings ``[[0, Hr], [Hrᵀ, 0]]``,
+    ``Hr = [[Re, −Im], [Im, Re]]`` (size ``n = 2(p + m)``), in x (θ = T x): ``M0``
+    (F, n, n) and ``Mt`` (F, nx, n, n), the block ``M0 + Σ_j x_j Mt_j``."""
+    def embed(Z):  # (..., p, m) complex -> (..., 2p, 2m) real
+        top = np.concatenate([Z.real, -Z.imag], axis=-1)
+        bot = np.concatenate([Z.imag, Z.real], axis=-1)
+        return np.concatenate([top, bot], axis=-2)
+
+    F, p, m = H0.shape
+    E0 = embed(H0)                                 # (F, 2p, 2m)
+    Et = np.einsum("fkab,kj->fjab", embed(Ht), T)  # (F, nx, 2p, 2m)
+    n = 2 * (p + m)
+    M0 = np.zeros((F, n, n))
+    M0[:, :2 * p, 2 * p:] = E0
+    M0[:, 2 * p:, :2 * p] = E0.transpose(0, 2, 1)
+    Mt = np.zeros((F, Et.shape[1], n, n))
+    Mt[:, :, :2 * p, 2 * p:] = Et
+    Mt[:, :, 2 * p:, :2 * p] = Et.transpose(0, 1, 3, 2)
+    return M0, Mt
+
+
 def _norm_constraints(H0: np.ndarray, Ht: np.ndarray, x: cp.Variable, bound,
                       T: np.ndarray):
     """``σ̄(H0_i + Σ_k θ_k Ht_{i,k}) ≤ bound`` for every i, with ``θ = T x``.
@@ -460,36 +495,21 @@ def _norm_constraints(H0: np.ndarray, Ht: np.ndarray, x: cp.Variable, bound,
     [Im, Re]]``, as one batched PSD constraint on a stacked ``(F, n, n)`` expression.
     """
     F, p, m = H0.shape
-    nth = Ht.shape[1]
+    nx = T.shape[1]
     if F == 0:
         return []
     if p == 1 or m == 1:
         q = p * m
-        b0 = H0.reshape(F, q)
-        Am = Ht.reshape(F, nth, q)
-        bb = np.concatenate([b0.real, b0.imag], axis=1)  # (F, 2q)
-        AA = np.concatenate([Am.real, Am.imag], axis=2)  # (F, nth, 2q)
+        bb, AT = _real_vectors(H0, Ht, T)
         # rows r·F + f, so that the reshape to (2q, F) puts frequency f in column f
-        Abig = AA.transpose(2, 0, 1).reshape(2 * q * F, nth) @ T
+        Abig = AT.transpose(1, 0, 2).reshape(2 * q * F, nx)
         bbig = bb.T.reshape(2 * q * F)
         X = cp.reshape(Abig @ x + bbig, (2 * q, F), order="C")
         return [cp.SOC(bound * np.ones(F), X, axis=0)]
     # MIMO: real embedding of H, size (2p, 2m); LMI of size 2(p + m)
-    def embed(Z):  # (..., p, m) complex -> (..., 2p, 2m) real
-        top = np.concatenate([Z.real, -Z.imag], axis=-1)
-        bot = np.concatenate([Z.imag, Z.real], axis=-1)
-        return np.concatenate([top, bot], axis=-2)
-
-    E0 = embed(H0)  # (F, 2p, 2m)
-    Et = embed(Ht)  # (F, nth, 2p, 2m)
-    n = 2 * (p + m)
-    M0 = np.zeros((F, n, n))
-    M0[:, :2 * p, 2 * p:] = E0
-    M0[:, 2 * p:, :2 * p] = E0.transpose(0, 2, 1)
-    Mt = np.zeros((F, nth, n, n))
-    Mt[:, :, :2 * p, 2 * p:] = Et
-    Mt[:, :, 2 * p:, :2 * p] = Et.transpose(0, 1, 3, 2)
-    Abig = Mt.transpose(0, 2, 3, 1).reshape(F * n * n, nth) @ T
+    M0, Mt = _embedded_blocks(H0, Ht, T)
+    n = M0.shape[1]
+    Abig = Mt.transpose(0, 2, 3, 1).reshape(F * n * n, nx)
     eye = np.tile(np.eye(n).reshape(n * n), F)
     big = Abig @ x + M0.reshape(F * n * n) + bound * eye
     # one batched PSD constraint over the frequencies: compiles ~50x faster than a list
@@ -724,16 +744,12 @@ def _norm_rows(H0: np.ndarray, Ht: np.ndarray, T: np.ndarray, bound: float | Non
     import clarabel
 
     F, p, m = H0.shape
-    nth = Ht.shape[1]
+    nth = T.shape[1]
     if F == 0:
         return np.zeros((0, nz)), np.zeros(0), []
     if p == 1 or m == 1:
         q = p * m
-        b0 = H0.reshape(F, q)
-        Am = Ht.reshape(F, nth, q)
-        bb = np.concatenate([b0.real, b0.imag], axis=1)  # (F, 2q)
-        AA = np.concatenate([Am.real, Am.imag], axis=2)  # (F, nth, 2q)
-        AT = np.einsum("fkr,kj->frj", AA, T)  # (F, 2q, nth): v = AT x + bb
+        bb, AT = _real_vectors(H0, Ht, T)  # v = AT x + bb
         A = np.zeros((F, 2 * q + 1, nz))
         b = np.zeros((F, 2 * q + 1))
         A[:, 1:, :nth] = -AT
@@ -745,22 +761,10 @@ def _norm_rows(H0: np.ndarray, Ht: np.ndarray, T: np.ndarray, bound: float | Non
         return (A.reshape(F * (2 * q + 1), nz), b.reshape(-1),
                 [clarabel.SecondOrderConeT(2 * q + 1)] * F)
 
-    def embed(Z):  # (..., p, m) complex -> (..., 2p, 2m) real
-        top = np.concatenate([Z.real, -Z.imag], axis=-1)
-        bot = np.concatenate([Z.imag, Z.real], axis=-1)
-        return np.concatenate([top, bot], axis=-2)
-
-    E0 = embed(H0)                                # (F, 2p, 2m)
-    Et = np.einsum("fkab,kj->fjab", embed(Ht), T)  # (F, nth, 2p, 2m)
-    n = 2 * (p + m)
+    M0, Mt = _embedded_blocks(H0, Ht, T)
+    n = M0.shape[1]
     ij, _, half = _svec_index(n)  # Clarabel's triangle order; the data are symmetric
     w = 2.0 * half                # 1 on the diagonal, √2 off it
-    M0 = np.zeros((F, n, n))
-    M0[:, :2 * p, 2 * p:] = E0
-    M0[:, 2 * p:, :2 * p] = E0.transpose(0, 2, 1)
-    Mt = np.zeros((F, nth, n, n))
-    Mt[:, :, :2 * p, 2 * p:] = Et
-    Mt[:, :, 2 * p:, :2 * p] = Et.transpose(0, 1, 3, 2)
     k = len(ij)
     A = np.zeros((F, k, nz))
     A[:, :, :nth] = -(Mt.reshape(F, nth, n * n)[:, :, ij] * w).transpose(0, 2, 1)
