@@ -762,18 +762,29 @@ def _reduce(lmi: _LmiData, n: int, discrete: bool, rtol: float = 1e-9) -> _Reduc
         U = U @ Uu
 
 
+@lru_cache(maxsize=64)
 def _basis_pairs(r: int) -> np.ndarray:
-    """Index pairs (i ≤ j) of the symmetric basis of r × r matrices."""
-    return np.array([(i, j) for i in range(r) for j in range(i, r)], dtype=int).reshape(-1, 2)
+    """Index pairs (i ≤ j) of the symmetric basis of r × r matrices (cached, read-only)."""
+    out = np.array([(i, j) for i in range(r) for j in range(i, r)], dtype=int).reshape(-1, 2)
+    out.setflags(write=False)
+    return out
 
 
+@lru_cache(maxsize=64)
 def _basis_mats(r: int) -> np.ndarray:
+    """The symmetric basis matrices ``E_ij + E_ji`` (i < j) and ``E_ii`` (cached, read-only)."""
     pairs = _basis_pairs(r)
     E = np.zeros((len(pairs), r, r))
     k = np.arange(len(pairs))
     E[k, pairs[:, 0], pairs[:, 1]] = 1.0
     E[k, pairs[:, 1], pairs[:, 0]] = 1.0
+    E.setflags(write=False)
     return E
+
+
+@lru_cache(maxsize=64)
+def _triu(r: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.triu_indices(r)
 
 
 def _similar(b: PlantBlocks, G: np.ndarray) -> PlantBlocks:
@@ -1021,7 +1032,7 @@ def _affine(fun, nvar: int) -> tuple[np.ndarray, np.ndarray]:
 def _sym_from(x: np.ndarray, r: int) -> np.ndarray:
     """Symmetric r × r matrices from their upper-triangle entries (row by row); ``x`` is
     ``(..., r(r+1)/2)``, the result ``(..., r, r)``."""
-    iu = np.triu_indices(r)
+    iu = _triu(r)
     M = np.zeros(x.shape[:-1] + (r, r))
     M[..., iu[0], iu[1]] = x
     M[..., iu[1], iu[0]] = x
