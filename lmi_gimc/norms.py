@@ -195,13 +195,14 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
         if np.max(np.abs(lam)) >= 1:
             return (math.inf, math.nan) if return_frequency else math.inf
         A, B, C, D = _to_continuous(A, B, C, D)
+        lam = np.linalg.eigvals(A)  # those of the continuous-time equivalent
     # A diagonal similarity (exact in floating point: powers of two) balances badly scaled
     # realisations such as companion forms; the transfer function is unchanged.
     _, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
     A = A / scale[:, None] * scale[None, :]
     B = B / scale[:, None]
     C = C * scale[None, :]
-    lam = np.linalg.eigvals(A)
+    # (lam stays valid: a diagonal similarity does not change the eigenvalues)
 
     def smax(w):
         return sigma_max(A, B, C, D, w)
