@@ -588,3 +588,48 @@ def test_regular_problems_take_two_homotopy_steps(which):
     steps = d.info["homotopy"]
     assert [s["ok"] for s in steps] == [True, True]
     assert steps[-1]["gamma"] == pytest.approx(1.01 * d.gamma_opt, rel=1e-12)
+
+
+def test_discretised_singular_seed_gamma_opt_not_undercut():
+    """A lone "AlmostSolved" rescaling pass may not set γ_opt.
+
+    On the Tustin-discretised singular seed (Tustin preserves the H∞ norm, so the
+    infimum is the continuous 0.657274) the third pass ends AlmostSolved at 0.6277 with
+    a small gap and residuals, unconfirmed by its neighbours; selecting it put γ_b =
+    1.01·γ_opt below the infimum (measured). γ_opt must not undercut the continuous
+    infimum by more than 1e-3 relative (then γ_b = 1.01·γ_opt is still above it; measured:
+    0.660162, 4.4e-3 *above*, the known inaccuracy of this stiff discretisation), and the
+    1 % backoff is reached.
+    """
+    P = ct.c2d(seed_plant(None), 0.01, method="tustin")
+    ref = hinfsyn_lmi(seed_plant(None), 1, 1).gamma_opt
+    d = hinfsyn_lmi(P, 1, 1)
+    assert d.gamma_opt >= ref * (1 - 1e-3)
+    _check_design(d)
+    # every level the log calls ok was verified when it mattered, or never needed
+    for h in d.info["homotopy"]:
+        if h["ok"] and h.get("gamma_verified") is not None:
+            assert h["gamma_verified"] <= h["gamma"] * (1 + 1e-6)
+
+
+def test_mimo_elimination_route_reaches_the_backoff_on_both_interfaces():
+    """A controller LMI that Clarabel does not finish with the true sparsity pattern is
+    retried with the complete one (this MIMO elimination-route plant: through cvxpy it
+    stopped at 1.16 % instead of 1 % before the retry)."""
+    P = _random_plant(4, 5, 3, 2, 3, 2, unstable=True)
+    for interface in ("direct", "cvxpy"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", UserWarning)
+            d = hinfsyn_lmi(P, 2, 2, interface=interface)
+        assert d.info["route"].startswith("elimination")
+        _check_design(d)
+        assert d.info["backoff_achieved"] == pytest.approx(0.01, rel=1e-9)
+
+
+@pytest.mark.parametrize("interface", ["direct", "cvxpy"])
+@pytest.mark.parametrize("opts", [{"default": 1}, {"equilibrate_max_iter": -3}])
+def test_bad_clarabel_option_values_are_solver_errors(interface, opts):
+    """Read-only or out-of-range settings: the library's SolverError, not a raw
+    AttributeError/OverflowError from Clarabel's bindings."""
+    with pytest.raises(SolverError):
+        hinfsyn_lmi(seed_plant(0.1), 1, 1, interface=interface, solver_options=opts)

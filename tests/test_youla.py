@@ -480,3 +480,16 @@ def test_direct_and_cvxpy_interfaces_agree(case):
 def test_bad_interface_is_a_problem_error():
     with pytest.raises(ProblemError, match="interface"):
         hinfsyn_youla(seed_plant(0.1), 1, 1, interface="mosek")
+
+
+@pytest.mark.parametrize("interface", ["direct", "cvxpy"])
+def test_solver_options_errors_and_accept_unknown(interface):
+    """Unknown, read-only or out-of-range Clarabel settings are the library's SolverError
+    (naming the cause), on both interfaces; cvxpy's ``accept_unknown`` is accepted by both."""
+    kw = dict(basis=Laguerre(50.0, 6), grid=np.logspace(-2, 4, 60), interface=interface)
+    for opts in ({"not_a_setting": 1}, {"default": 1}, {"max_iter": -1}):
+        with pytest.raises(lg.SolverError) as err:
+            hinfsyn_youla(seed_plant(0.1), 1, 1, solver_options=opts, **kw)
+        assert str(err.value)
+    d = hinfsyn_youla(seed_plant(0.1), 1, 1, solver_options={"accept_unknown": True}, **kw)
+    assert d.stable and d.verified

@@ -63,8 +63,12 @@ then steps ×0.1 in ``e`` (×0.2 for singular problems, whose limit form has eli
 levels: a first level 5× the backoff; 10× gave the seed controllers with 5× faster poles
 and a third step, measured), shortened
 after a failure. Each step is solved in the coordinates of the previous solution, with a
-trust region there that bounds the controller gain, and each step's controller is verified
-independently (closed loop stable, exact norm ≤ level); it is designed 5 % of the way
+trust region there that bounds the controller gain. The delivered controller is verified
+independently (closed loop stable, exact norm ≤ its level); an intermediate level is only
+checked for closed-loop stability (its solution serves as the next step's coordinates) and
+verified in full when the walk has to step back to it or deliver it — a level that then
+fails is marked failed in ``info["homotopy"]`` and the walk steps back further. Each step
+is designed 5 % of the way
 from the level to γ_opt (at least ``(1 − 1e-4)·level``) so that the solver's tolerance and
 the accuracy of the exact norm on a stiff closed loop (fast controller poles: ~1e-5) cannot
 push it over (with 1e-4 alone, the singular seed's steps missed their levels by up to
@@ -351,7 +355,7 @@ class _AffineSDP:
             raise SolverError(
                 f"cvxpy/{solver} could not compile the LMI problem: {err}",
                 status="solver_error", hint="another solver (solver='CLARABEL')") from err
-        except (ValueError, TypeError) as err:
+        except (ValueError, TypeError, OverflowError, AttributeError) as err:
             raise SolverError(
                 f"cvxpy/{solver} rejected the problem or its options: {err}",
                 status="solver_error", hint="check solver_options") from err
@@ -378,7 +382,7 @@ class _AffineSDP:
                 f"cvxpy/{solver} failed: {err}", status="solver_error",
                 hint="another solver (solver='SCS' or 'MOSEK'), looser solver_options, or "
                      "check the plant scaling") from err
-        except (ValueError, TypeError) as err:  # bad solver options and the like
+        except (ValueError, TypeError, OverflowError, AttributeError) as err:  # options
             raise SolverError(
                 f"cvxpy/{solver} rejected the problem or its options: {err}",
                 status="solver_error", hint="check solver_options") from err
@@ -428,7 +432,9 @@ class _ClarabelSDP:
     compile step to cache; what cvxpy's cached path still spends per solve — parameter
     substitution into its sparse tensor, dual recovery and result unpacking, ~3 ms per SDP
     on the problem files, against 1-10 ms for Clarabel itself — is not spent. The data,
-    hence Clarabel's iterates, are those of the cvxpy path (tested to agree).
+    so the solutions agree with the cvxpy path to the solver's tolerance (tested; the
+    floating-point data differ in the last bits, and on ill-conditioned steps the
+    iterates can part: every controller is verified either way).
     ``input_sparse_dropzeros=False`` stores the complete pattern of A (what cvxpy passes for
     dense Parameters).
     """
@@ -452,7 +458,8 @@ class _ClarabelSDP:
                                   hint="see clarabel.DefaultSettings() for the names")
             try:
                 setattr(st, key, val)
-            except (TypeError, ValueError) as err:
+            except (TypeError, ValueError, OverflowError, AttributeError) as err:
+                # wrong type, out of range (e.g. max_iter=-1: OverflowError), read-only
                 raise SolverError(f"Clarabel setting {key!r}={val!r}: {err}",
                                   status="solver_error", hint="check solver_options") from err
         return st
@@ -481,6 +488,10 @@ class _ClarabelSDP:
             cones.append(clarabel.PSDTriangleConeT(m))
         Ad = np.vstack(cols_A)
         b = np.concatenate(cols_b)
+        if not (np.all(np.isfinite(Ad)) and np.all(np.isfinite(b))):
+            raise SolverError("the LMI data contain NaN or inf (a numerical failure upstream, "
+                              "e.g. a singular coordinate change)", status="solver_error",
+                              hint="scale=True, or a larger backoff")
         rows, ncol = Ad.shape
         At = Ad.T
         if options.get("input_sparse_dropzeros", True):
@@ -959,11 +970,13 @@ def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_ca
                max_passes: int, pass_rtol: float, expand_floor_rel: float) -> dict[str, Any]:
     """γ_opt by the limit form and rescaling passes (see the module docstring).
 
-    The value is the lowest γ among the acceptable passes ("optimal", or
-    "optimal_inaccurate" with a small gap and residuals, see :func:`_acceptable`).
-    Preferring "optimal" passes (as an earlier version did) kept an early pass 4.5e-6
-    above the Riccati optimum on SP 3.8 while later "AlmostSolved" passes were within
-    4e-7 of it, outside the stated accuracy (3.5e-6).
+    The value is the lowest γ among the acceptable passes: "optimal" ones, and
+    "optimal_inaccurate" ones (small gap and residuals, see :func:`_acceptable`) that a
+    neighbouring acceptable pass confirms to ``max(10·pass_rtol, 1e-5)``. Preferring
+    "optimal" passes alone kept an early pass 4.5e-6 above the Riccati optimum on SP 3.8
+    while later, mutually confirming "AlmostSolved" passes were within 4e-7 of it; taking
+    unconfirmed ones let a lone AlmostSolved pass undercut the infimum by 4.5 % (Tustin-
+    discretised singular seed).
     """
     LR = np.eye(st.R.r)
     LS = np.eye(st.S.r)
@@ -998,7 +1011,23 @@ def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_ca
             LR = LR @ _expand_factor(res["Rt"], expand_floor_rel)
         if st.S.r:
             LS = LS @ _expand_factor(res["St"], expand_floor_rel)
-    pool = [r for r in solved if _acceptable(r)]
+    # an "optimal_inaccurate" pass counts only when a neighbouring acceptable pass confirms
+    # it (γ within confirm_rtol): a lone AlmostSolved pass once undercut the true infimum by
+    # 4.5 % on the Tustin-discretised singular seed (0.6277 against 0.6573)
+    confirm_rtol = max(10.0 * pass_rtol, 1e-5)
+
+    def confirmed(j: int) -> bool:
+        r = solved[j]
+        if r["status"] == "optimal":
+            return True
+        return any(_acceptable(solved[k])
+                   and abs(solved[k]["gamma"] - r["gamma"]) <= confirm_rtol * abs(r["gamma"])
+                   for k in (j - 1, j + 1) if 0 <= k < len(solved))
+
+    pool = [r for j, r in enumerate(solved) if _acceptable(r) and confirmed(j)]
+    if not pool:  # nothing confirmed: the acceptable passes as they are
+        pool = [r for r in solved if r["status"] == "optimal"] or [
+            r for r in solved if _acceptable(r)]
     if not pool:
         raise _status_error(res if not solved else solved[-1], "gamma_opt LMI", solver)
     best = min(pool, key=lambda r: r["gamma"])
@@ -1049,10 +1078,26 @@ def _bblock(rows: list[list[np.ndarray]], batch: int) -> np.ndarray:
 
 def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver: str,
                   options: dict, use_cache: bool) -> dict[str, Any]:
-    """minimise x[-1] s.t. each ``M0 + Σ x_k M_k ⪰ 0`` (through the compiled cache)."""
+    """minimise x[-1] s.t. each ``M0 + Σ x_k M_k ⪰ 0`` (through the compiled cache).
+
+    A controller-stage solve that Clarabel does not finish with the true sparsity pattern
+    of the data is retried once with the complete pattern (``input_sparse_dropzeros``
+    False: another elimination order; it rescued MIMO elimination-route controller LMIs
+    and the FI steps of nearly singular discrete plants, measured).
+    """
     sizes = tuple(M0.shape[0] if M0.ndim == 2 else -M0.shape[0] for M0, _ in blocks)
     sdp, cached = _get_sdp(sizes, nvar, use_cache, solver)
-    res = sdp.solve(blocks, solver, options)
+    retry = (solver in (DIRECT_CLARABEL, "CLARABEL")
+             and options.get("input_sparse_dropzeros", False))
+    try:
+        res = sdp.solve(blocks, solver, options)
+    except SolverError:
+        if not retry:
+            raise
+        res = {"x": None, "status": "solver_error"}
+    if retry and (res["x"] is None or res["status"] not in _SOLVED):
+        res = sdp.solve(blocks, solver, {**options, "input_sparse_dropzeros": False})
+        res["pattern_retry"] = True
     res["cached"] = cached
     return res
 
@@ -1338,7 +1383,7 @@ def _transpose(b: PlantBlocks) -> PlantBlocks:
 
 def _homotopy(step, gamma_opt: float, gamma_b: float, *, e0: float | None = None,
               ratio: float = 0.1, max_steps: int = 24, max_first_failures: int = 6,
-              ) -> tuple[dict[str, Any] | None, list[dict[str, Any]]]:
+              confirm=None) -> tuple[dict[str, Any] | None, list[dict[str, Any]]]:
     """Walk γ = (1 + e)·γ_opt from ``e0`` down to the target ``γ_b``.
 
     ``step(γ)`` returns ``(verified result or None, reason of a failure)``. ``e0`` defaults
@@ -1353,6 +1398,10 @@ def _homotopy(step, gamma_opt: float, gamma_b: float, *, e0: float | None = None
     geometric midpoint between it and the last success — and a success squares ``r`` back
     (down to ``ratio``). The walk stops at the target, when ``r`` exceeds 0.95, or after
     ``max_steps`` solves.
+
+    ``confirm(out)``, if given, is asked before the walk retries from a level reached
+    provisionally (``step`` may accept intermediate levels on a cheap check): a level it
+    rejects is marked failed in the log and the walk steps back to the one before.
     """
     target = gamma_b / gamma_opt - 1.0 if gamma_opt > 0 else 0.0
     if e0 is None:
@@ -1363,6 +1412,7 @@ def _homotopy(step, gamma_opt: float, gamma_b: float, *, e0: float | None = None
     best = None
     first_failures = 0
     log: list[dict[str, Any]] = []
+    stack: list[tuple[float, dict[str, Any], int]] = []  # levels reached: (e, out, log index)
     for _ in range(max_steps):
         g = gamma_opt * (1.0 + e) if e > target else gamma_b
         out, reason = step(g)
@@ -1371,11 +1421,25 @@ def _homotopy(step, gamma_opt: float, gamma_b: float, *, e0: float | None = None
                        else {"gamma_verified": out["gamma_verified"]})})
         if out is not None:
             best, e_ok = out, e
+            stack.append((e, out, len(log) - 1))
             if e <= target:
                 break
             r = max(ratio, r * r)
             e = max(target, e_ok * r)
             continue
+        e_failed = e
+        if confirm is not None and stack:
+            while stack and not confirm(stack[-1][1]):
+                e_rej, _, k = stack.pop()
+                log[k]["ok"] = False
+                log[k]["reason"] = ("verification failed when the walk had to step back "
+                                    "to this level")
+                e_failed = max(e_failed, e_rej)
+            if stack:
+                e_ok, best = stack[-1][0], stack[-1][1]
+            else:  # every level reached so far is rejected: start further out
+                e_ok, best = None, None
+                e = e_failed
         if e_ok is None:
             # no level reached yet: 4× further from γ_opt (in the coordinates the failed
             # solve left), at most ``max_first_failures`` times
@@ -1384,7 +1448,6 @@ def _homotopy(step, gamma_opt: float, gamma_b: float, *, e0: float | None = None
                 break
             e = 4.0 * e if e > 0 else 0.01
             continue
-        e_failed = e
         r = math.sqrt(r)
         e = max(target, e_ok * r)
         if e <= e_failed * (1 + 1e-12):  # would repeat the failed level
@@ -1677,7 +1740,8 @@ class LmiSynthesizer:
 
         # near-singular problems (limit-form levels > 0) need shorter steps
         ratio = 0.2 if (st.R.levels or st.S.levels) else 0.1
-        best, hlog = _homotopy(step_logged, gamma_opt, gamma_b, ratio=ratio)
+        best, hlog = _homotopy(step_logged, gamma_opt, gamma_b, ratio=ratio,
+                               confirm=verified)
         # deliver the lowest level whose controller verifies (intermediate levels were
         # only checked for stability while the homotopy went on)
         best = next((out for out in reversed(successes) if verified(out)), None)
@@ -1686,13 +1750,22 @@ class LmiSynthesizer:
             # verifying every level, so that failures move the walk further from γ_opt
             state.update(G=np.eye(n), rho=1e-6, eager=True)
             successes.clear()
-            _, hlog2 = _homotopy(step_logged, gamma_opt, gamma_b, ratio=ratio)
+            _, hlog2 = _homotopy(step_logged, gamma_opt, gamma_b, ratio=ratio,
+                                 confirm=verified)
             hlog += [{**entry, "eager": True} for entry in hlog2]
             best = next((out for out in reversed(successes) if verified(out)), None)
-        for entry in hlog:
+        for entry in hlog:  # the log says what the verification found
             match = [o for o in successes if o["gamma_target"] == entry["gamma"]]
-            if entry["ok"] and match:
-                entry["gamma_verified"] = match[-1]["gamma_verified"]  # None: not needed
+            if not (entry["ok"] and match):
+                continue
+            o = match[-1]
+            entry["gamma_verified"] = o["gamma_verified"]  # None: never needed
+            v = o["verification"]
+            if v is not None and not (v["stable"] and v["gamma"] <= o["gamma_target"]
+                                      * (1 + 1e-6)):
+                entry["ok"] = False
+                entry["reason"] = (f"verification: stable={v['stable']}, "
+                                   f"norm/target={v['gamma'] / o['gamma_target']:.8g}")
         if best is None:
             raise SolverError(
                 "no controller could be reconstructed from the LMI solutions",
@@ -1843,8 +1916,8 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
         How Clarabel is called: ``"direct"`` hands it the conic data of the affine SDPs
         (``A x + s = b``, PSD triangle cones) without cvxpy, which saves cvxpy's per-solve
         parameter substitution and unpacking (~3 ms per SDP); ``"cvxpy"`` goes through
-        the DPP-compiled cvxpy problems. Same data, same iterates (tested). Every other
-        solver always goes through cvxpy.
+        the DPP-compiled cvxpy problems. Same problem, same γ_opt to its accuracy
+        (tested). Every other solver always goes through cvxpy.
 
     Returns
     -------

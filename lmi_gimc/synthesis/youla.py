@@ -836,10 +836,12 @@ def _solve_direct(H0, Ht, compiled: list[_Compiled], basis, grid, nu, ny, dt,
         settings.verbose = False
         try:
             for key, val in opts.items():
+                if key in ("accept_unknown", "use_quad_obj"):
+                    continue  # cvxpy-level options (accept_unknown is honoured below)
                 if not hasattr(settings, key):
                     raise ValueError(f"unknown Clarabel setting {key!r}")
                 setattr(settings, key, val)
-        except (TypeError, ValueError) as err:
+        except (TypeError, ValueError, OverflowError, AttributeError) as err:
             # a bad option is the caller's error, not a numerical failure: no retries
             return _Solution(None, math.nan, "solver_error", time.perf_counter() - t0,
                              solve_time, retries, err)
@@ -853,6 +855,9 @@ def _solve_direct(H0, Ht, compiled: list[_Compiled], basis, grid, nu, ny, dt,
             continue
         solve_time += time.perf_counter() - ts
         status = _CLARABEL_STATUS.get(str(sol.status), "solver_error")
+        if (str(sol.status) == "InsufficientProgress" and opts.get("accept_unknown")
+                and sol.x is not None):
+            status = "optimal_inaccurate"  # as cvxpy does with accept_unknown
         if status in _ACCEPTED or status in _INFEASIBLE:
             error = None
             z = np.asarray(sol.x, dtype=float) if status in _ACCEPTED else None
@@ -907,6 +912,12 @@ def _solve(H0, Ht, compiled: list[_Compiled], basis, grid, nu, ny, dt, solver,
                 warnings.filterwarnings("ignore", message="The problem has an expression "
                                         "with dimension greater than 2")
                 prob.solve(solver=solver, **opts)
+        except (TypeError, OverflowError, AttributeError) as err:
+            # a bad option (cvxpy: "unrecognized solver setting"): no retries
+            error = err
+            solve_time += time.perf_counter() - ts
+            status = "solver_error"
+            break
         except (cp.error.SolverError, ValueError) as err:
             error = err
             solve_time += time.perf_counter() - ts
@@ -1181,7 +1192,8 @@ def hinfsyn_youla(
         if sol.theta is None:
             if last is None:
                 raise SolverError(
-                    f"the Youla SOCP was not solved by {solver}", status=sol.status,
+                    f"the Youla SOCP was not solved by {solver}"
+                    + (f": {sol.error}" if sol.error else ""), status=sol.status,
                     details={"error": str(sol.error)} if sol.error else None,
                     hint="solver='SCS', a smaller basis or a coarser grid",
                 ) from sol.error
