@@ -205,6 +205,10 @@ _DEFAULT_OPTIONS: dict[str, dict[str, Any]] = {
     "SCS": {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iters": 50_000},
 }
 
+#: Largest controller-stage SDP (decision variables) retried with the complete sparsity
+#: pattern after a failure (see :func:`_solve_affine`): n = 12 FI steps have ~110.
+_PATTERN_RETRY_MAX_VARS = 200
+
 #: Fraction of its distance to γ_opt by which a homotopy step is designed inside its level.
 _INNER = 0.05
 
@@ -1083,12 +1087,15 @@ def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver
     A controller-stage solve that Clarabel does not finish with the true sparsity pattern
     of the data is retried once with the complete pattern (``input_sparse_dropzeros``
     False: another elimination order; it rescued MIMO elimination-route controller LMIs
-    and the FI steps of nearly singular discrete plants, measured).
+    and the FI steps of nearly singular discrete plants, measured) — on small problems
+    only (at most ``_PATTERN_RETRY_MAX_VARS`` variables): without sparsity the KKT
+    factorisation of a large problem is prohibitively expensive (n = 48: > 15 min).
     """
     sizes = tuple(M0.shape[0] if M0.ndim == 2 else -M0.shape[0] for M0, _ in blocks)
     sdp, cached = _get_sdp(sizes, nvar, use_cache, solver)
     retry = (solver in (DIRECT_CLARABEL, "CLARABEL")
-             and options.get("input_sparse_dropzeros", False))
+             and options.get("input_sparse_dropzeros", False)
+             and nvar <= _PATTERN_RETRY_MAX_VARS)
     try:
         res = sdp.solve(blocks, solver, options)
     except SolverError:
