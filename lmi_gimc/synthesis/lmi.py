@@ -427,6 +427,46 @@ def _svec_index(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return rows * m + cols, cols * m + rows, 0.5 * scale
 
 
+#: cvxpy-level option names that are not Clarabel settings (``accept_unknown`` is honoured
+#: by :func:`clarabel_status`, the sparsity pattern by the callers that build the data)
+_NOT_CLARABEL_SETTINGS = ("accept_unknown", "input_sparse_dropzeros", "use_quad_obj")
+
+
+def clarabel_settings(options: dict[str, Any]):
+    """``clarabel.DefaultSettings`` from solver options (quiet unless ``verbose``).
+
+    Raises :class:`SolverError` naming the option for an unknown, read-only, mistyped or
+    out-of-range setting (e.g. ``max_iter=-1``: Clarabel's bindings raise OverflowError).
+    Shared by the LMI and the Youla methods' direct Clarabel interfaces.
+    """
+    import clarabel
+
+    st = clarabel.DefaultSettings()
+    st.verbose = False
+    for key, val in options.items():
+        if key in _NOT_CLARABEL_SETTINGS:
+            continue
+        if not hasattr(st, key):
+            raise SolverError(f"unknown Clarabel setting {key!r} in solver_options",
+                              status="solver_error",
+                              hint="see clarabel.DefaultSettings() for the names")
+        try:
+            setattr(st, key, val)
+        except (TypeError, ValueError, OverflowError, AttributeError) as err:
+            raise SolverError(f"Clarabel setting {key!r}={val!r}: {err}",
+                              status="solver_error", hint="check solver_options") from err
+    return st
+
+
+def clarabel_status(sol, options: dict[str, Any], has_x: bool) -> str:
+    """cvxpy's name for a Clarabel status; with ``accept_unknown`` (as in cvxpy) an
+    "InsufficientProgress" stop that returned an iterate counts as "optimal_inaccurate"."""
+    raw = str(sol.status)
+    if raw == "InsufficientProgress" and options.get("accept_unknown") and has_x:
+        return "optimal_inaccurate"
+    return _CLARABEL_STATUS.get(raw, "solver_error")
+
+
 class _ClarabelSDP:
     """The same affine SDP as :class:`_AffineSDP`, handed to Clarabel directly.
 
@@ -448,33 +488,13 @@ class _ClarabelSDP:
         self.nvar = nvar
         self.n_solves = 0
 
-    def _settings(self, options: dict[str, Any]):
-        import clarabel
-
-        st = clarabel.DefaultSettings()
-        st.verbose = False
-        for key, val in options.items():
-            if key in ("accept_unknown", "input_sparse_dropzeros"):
-                continue  # handled here (cvxpy-level options, or the pattern of A)
-            if not hasattr(st, key):
-                raise SolverError(f"unknown Clarabel setting {key!r} in solver_options",
-                                  status="solver_error",
-                                  hint="see clarabel.DefaultSettings() for the names")
-            try:
-                setattr(st, key, val)
-            except (TypeError, ValueError, OverflowError, AttributeError) as err:
-                # wrong type, out of range (e.g. max_iter=-1: OverflowError), read-only
-                raise SolverError(f"Clarabel setting {key!r}={val!r}: {err}",
-                                  status="solver_error", hint="check solver_options") from err
-        return st
-
     def solve(self, data: list[tuple[np.ndarray, np.ndarray]], solver: str,
               options: dict[str, Any]) -> dict[str, Any]:
         import clarabel
         import scipy.sparse as sp
 
         t0 = time.perf_counter()
-        settings = self._settings(options)
+        settings = clarabel_settings(options)
         cols_b, cols_A, cones = [], [], []
         for (G0, Gk), m in zip(data, self.sizes, strict=True):
             G0 = np.asarray(G0, dtype=float)
@@ -519,10 +539,8 @@ class _ClarabelSDP:
                                    "the plant scaling") from err
         t2 = time.perf_counter()
         raw = str(sol.status)
-        status = _CLARABEL_STATUS.get(raw, "solver_error")
         has_x = sol.x is not None and len(sol.x) == self.nvar
-        if raw == "InsufficientProgress" and options.get("accept_unknown") and has_x:
-            status = "optimal_inaccurate"
+        status = clarabel_status(sol, options, has_x)
         self.n_solves += 1
         ok = status in ("optimal", "optimal_inaccurate") and has_x
         return {
@@ -897,9 +915,11 @@ def _gamma_pass(st: _Structure, LR: np.ndarray, LS: np.ndarray, eps: float, solv
         sizes.append(m)
 
     if rR:
-        add(st.R.lmi.congruence(LR), st.R.lmi.congruence(LR).coefficients(ER), 0)
+        lmi_r = st.R.lmi.congruence(LR)
+        add(lmi_r, lmi_r.coefficients(ER), 0)
     if rS:
-        add(st.S.lmi.congruence(LS), st.S.lmi.congruence(LS).coefficients(ES), nr)
+        lmi_s = st.S.lmi.congruence(LS)
+        add(lmi_s, lmi_s.coefficients(ES), nr)
     for lmi in st.R.extra + st.S.extra:
         add(lmi, None, 0)
     # coupling (limit form) [[R_u, U_Rᵀ U_S], [U_Sᵀ U_R, S_u]] ⪰ 0, after the congruence
@@ -1643,12 +1663,18 @@ class LmiSynthesizer:
                 v = verify_controller(P, out["K"], nmeas, ncon)
                 out["verification"] = v
                 out["gamma_verified"] = v["gamma"]
-            v, gam = out["verification"], out["gamma_target"]
-            if not (v["stable"] and v["gamma"] <= gam * (1 + 1e-6)):
-                state["reason"] = (f"verification: stable={v['stable']}, "
-                                   f"norm/target={v['gamma'] / gam:.8g}")
+            why = failure(out)
+            if why:
+                state["reason"] = why
                 return False
             return True
+
+        def failure(out) -> str | None:
+            """Why a verified ``out`` misses its level (None: stable, norm ≤ level)."""
+            v, gam = out["verification"], out["gamma_target"]
+            if v["stable"] and v["gamma"] <= gam * (1 + 1e-6):
+                return None
+            return f"verification: stable={v['stable']}, norm/target={v['gamma'] / gam:.8g}"
 
         def accept(AK, BK, CK, DK, gam, extra):
             if route == "oe":
@@ -1767,12 +1793,10 @@ class LmiSynthesizer:
                 continue
             o = match[-1]
             entry["gamma_verified"] = o["gamma_verified"]  # None: never needed
-            v = o["verification"]
-            if v is not None and not (v["stable"] and v["gamma"] <= o["gamma_target"]
-                                      * (1 + 1e-6)):
+            why = failure(o) if o["verification"] is not None else None
+            if why:
                 entry["ok"] = False
-                entry["reason"] = (f"verification: stable={v['stable']}, "
-                                   f"norm/target={v['gamma'] / o['gamma_target']:.8g}")
+                entry["reason"] = why
         if best is None:
             raise SolverError(
                 "no controller could be reconstructed from the LMI solutions",

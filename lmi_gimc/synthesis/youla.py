@@ -89,7 +89,7 @@ from ..systems import (
     partition,
     statespace,
 )
-from .lmi import _CLARABEL_STATUS, _svec_index
+from .lmi import _svec_index, clarabel_settings, clarabel_status
 from .result import Design, verify_controller
 
 __all__ = [
@@ -832,16 +832,9 @@ def _solve_direct(H0, Ht, compiled: list[_Compiled], basis, grid, nu, ny, dt,
     status, z, retries = "solver_error", None, 0
     for k, opts in enumerate(attempts):
         retries = k
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
         try:
-            for key, val in opts.items():
-                if key in ("accept_unknown", "use_quad_obj"):
-                    continue  # cvxpy-level options (accept_unknown is honoured below)
-                if not hasattr(settings, key):
-                    raise ValueError(f"unknown Clarabel setting {key!r}")
-                setattr(settings, key, val)
-        except (TypeError, ValueError, OverflowError, AttributeError) as err:
+            settings = clarabel_settings(opts)
+        except SolverError as err:
             # a bad option is the caller's error, not a numerical failure: no retries
             return _Solution(None, math.nan, "solver_error", time.perf_counter() - t0,
                              solve_time, retries, err)
@@ -854,10 +847,7 @@ def _solve_direct(H0, Ht, compiled: list[_Compiled], basis, grid, nu, ny, dt,
             status = "solver_error"
             continue
         solve_time += time.perf_counter() - ts
-        status = _CLARABEL_STATUS.get(str(sol.status), "solver_error")
-        if (str(sol.status) == "InsufficientProgress" and opts.get("accept_unknown")
-                and sol.x is not None):
-            status = "optimal_inaccurate"  # as cvxpy does with accept_unknown
+        status = clarabel_status(sol, opts, sol.x is not None)
         if status in _ACCEPTED or status in _INFEASIBLE:
             error = None
             z = np.asarray(sol.x, dtype=float) if status in _ACCEPTED else None
