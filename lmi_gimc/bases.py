@@ -36,7 +36,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .errors import SystemError_
-from .systems import statespace
+from .systems import statespace, step_responses
 
 __all__ = [
     "Basis",
@@ -497,47 +497,7 @@ def step_response_ss(A, B, C, D, dt: float, t) -> np.ndarray:
     exponential of ``[[A, B], [0, 0]]·Δt`` (exact for a constant input). Discrete time:
     ``x[k+1] = A x[k] + B``, sampled at ``t/dt`` (which must be integers ≥ 0).
     """
-    t = np.atleast_1d(np.asarray(t, dtype=float)).ravel()
-    if t.size == 0 or not np.all(np.isfinite(t)) or np.any(t < 0):
-        raise SystemError_("step response times must be finite, >= 0 and not empty")
-    if np.any(np.diff(t) < 0):
-        raise SystemError_("step response times must be nondecreasing")
     D = np.atleast_2d(np.asarray(D, dtype=float))
-    p = D.shape[0]
-    out = np.empty((t.size, p))
-    A = np.atleast_2d(np.asarray(A, dtype=float))
-    n = A.shape[0] if A.size else 0
-    if n == 0:
-        out[:] = D[:, 0]
-        return out
-    B = np.asarray(B, dtype=float).reshape(n, -1)
-    C = np.asarray(C, dtype=float).reshape(p, n)
-    if dt == 0:
-
-        M = np.zeros((n + 1, n + 1))
-        M[:n, :n] = A
-        M[:n, n] = B[:, 0]
-        x = np.zeros(n)
-        cache: dict[float, np.ndarray] = {}
-        prev = 0.0
-        for i, ti in enumerate(t):
-            h = ti - prev
-            if h > 0:
-                key = round(h, 12)
-                E = cache.get(key)
-                if E is None:
-                    E = sla.expm(M * h)
-                    cache[key] = E
-                x = E[:n, :n] @ x + E[:n, n]
-            out[i] = C @ x + D[:, 0]
-            prev = ti
-        return out
-    k = t / dt
-    ki = np.round(k).astype(int)
-    if np.any(np.abs(k - ki) > 1e-9 * np.maximum(1.0, k)):
-        raise SystemError_("discrete-time step response: times must be multiples of dt")
-    kmax = int(ki.max())
-    X = np.zeros((kmax + 1, n))
-    for j in range(kmax):
-        X[j + 1] = A @ X[j] + B[:, 0]
-    return X[ki] @ C.T + D[:, 0][None, :]
+    n = np.atleast_2d(np.asarray(A, dtype=float)).shape[0] if np.size(A) else 0
+    B = np.asarray(B, dtype=float).reshape(n, -1)[:, :1] if n else np.zeros((0, 1))
+    return step_responses(A, B, C, D[:, :1], dt, t)[:, :, 0]

@@ -28,6 +28,7 @@ from .systems import as_statespace, is_continuous
 __all__ = ["hinf_norm", "sigma_max"]
 
 _MAX_ITER = 100
+_SCREEN_KEEP = 48  # more near-maximal screened candidates (a plateau): evaluate them all
 
 
 def sigma_max(A, B, C, D, omega) -> np.ndarray:
@@ -40,9 +41,41 @@ def sigma_max(A, B, C, D, omega) -> np.ndarray:
         M = 1j * omega[:, None, None] * np.eye(n)[None] - A[None]
         X = np.linalg.solve(M, np.broadcast_to(B.astype(complex), (len(omega),) + B.shape))
         G = C[None] @ X + D[None]
+    return _smax_of(G)
+
+
+def _smax_of(G: np.ndarray) -> np.ndarray:
     if G.shape[1] == 1 or G.shape[2] == 1:
         return np.sqrt(np.sum(np.abs(G) ** 2, axis=(1, 2)))
     return np.linalg.svd(G, compute_uv=False)[:, 0]
+
+
+def _screen(A, B, C, D, omega) -> np.ndarray:
+    """σ̄ at many frequencies through one complex Schur form ``A = Z T Zᴴ``: a triangular
+    back substitution over the ``n`` rows, vectorised over frequencies and inputs (6× faster
+    than :func:`sigma_max` at n = 12 and 173 points, 20× at n = 60).
+
+    For *screening only*: the Schur similarity spreads rounding of size ``eps·‖A‖`` over
+    every entry, which on stiff closed loops (fast controller poles, a double weight pole)
+    gave 2.6e-9 relative error at low frequency where the batched LU solve on the balanced
+    realisation gave 1.2e-10 (against 40-digit arithmetic). Every value a norm reports
+    comes from :func:`sigma_max`.
+    """
+    n, m = B.shape
+    p = C.shape[0]
+    T, Z = sla.schur(A, output="complex", check_finite=False)
+    Bt, Ct, d = Z.conj().T @ B, C @ Z, np.diag(T)
+    N = omega.size
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.repeat(1.0 / (1j * omega[None, :] - d[:, None]), m, axis=1)  # (n, N·m)
+        rhs = np.tile(Bt, (1, N))  # column k·m + j: input j at frequency k
+        X = np.empty((n, N * m), dtype=complex)
+        X[n - 1] = rhs[n - 1] * inv[n - 1]
+        for i in range(n - 2, -1, -1):
+            X[i] = (rhs[i] + T[i, i + 1:] @ X[i + 1:]) * inv[i]
+        G = (Ct @ X).reshape(p, N, m).transpose(1, 0, 2) + D[None]
+    vals = _smax_of(G)
+    return np.where(np.isfinite(vals), vals, -np.inf)
 
 
 def _to_continuous(A, B, C, D):
@@ -219,9 +252,18 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
         sweep = np.zeros(0)
     cand = np.concatenate([[0.0], np.abs(lam), np.abs(lam.imag), sweep])
     cand = np.unique(cand[np.isfinite(cand)])
-    vals = smax(cand)
+    # screened through the Schur form; the candidates within 1e-6 of the screened maximum
+    # (the screening error seen is ≤ 3e-9) are then evaluated exactly, so the start is the
+    # one the exact values give and the lower bound is an attained value of σ̄
+    close = np.arange(cand.size)
+    if n > 1:
+        sv = _screen(A, B, C, D, cand)
+        top = np.nonzero(sv >= (1.0 - 1e-6) * np.max(sv))[0]
+        if np.isfinite(np.max(sv)) and top.size <= _SCREEN_KEEP:
+            close = top
+    vals = smax(cand[close])
     k = int(np.argmax(vals))
-    gamma_lb, w_peak = float(vals[k]), float(cand[k])
+    gamma_lb, w_peak = float(vals[k]), float(cand[close[k]])
     d_norm = float(np.linalg.norm(D, 2))
     if d_norm >= gamma_lb:
         gamma_lb, w_peak = d_norm, math.inf

@@ -15,7 +15,7 @@ import numpy as np
 from .gimc import GimcLoop
 from .norms import hinf_norm
 from .problem import Scenario
-from .systems import as_statespace, is_stable
+from .systems import as_statespace, is_stable, ss_matrices, step_responses
 
 __all__ = [
     "TimeResponse",
@@ -49,8 +49,8 @@ class TimeResponse:
 
 def _step_matrix(sys: ct.StateSpace, t: np.ndarray) -> np.ndarray:
     """Step responses of every input→output pair: array (n_outputs, n_inputs, len(t))."""
-    res = ct.step_response(sys, T=t, squeeze=False)
-    return np.asarray(res.outputs).reshape(sys.noutputs, sys.ninputs, len(t))
+    A, B, C, D = ss_matrices(sys)
+    return np.moveaxis(step_responses(A, B, C, D, sys.dt or 0, t), 0, -1)
 
 
 def _shifted(t: np.ndarray, s: np.ndarray, t0: float) -> np.ndarray:

@@ -378,6 +378,7 @@ def _run_task(task: Mapping[str, Any]) -> dict[str, Any]:
 def _compute(task: Mapping[str, Any], row: dict[str, Any]) -> None:
     from .formulation import q_from_controller
     from .gimc_design import GimcDesign, problem_plant
+    from .simulate import simulate
 
     problem = problem_from_dict(task["problem"], file=task.get("path"))
     func = _resolve_method(task["method"])
@@ -417,7 +418,7 @@ def _compute(task: Mapping[str, Any], row: dict[str, Any]) -> None:
                    rejection_1rad_db=rej[1.0], rs_margin=rs["GIMC"].margin,
                    rs_peak=rs["GIMC"].peak, rs_holds=bool(rs["GIMC"].holds),
                    rs_margin_pi=rs["PI"].margin)
-        metrics = g.responses["GIMC"].metrics
+        metrics = simulate(g.loop, problem.scenario).metrics  # the PI response is not a column
         row.update({k: as_float(metrics.get(k)) for k in _TRACKING})
     except Exception as err:  # noqa: BLE001 - keep the synthesis figures of the row
         _, reason = _error_reason(err)

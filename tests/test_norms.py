@@ -191,3 +191,41 @@ def test_stability_decision_agrees_with_is_stable():
         # the optimum of this problem is 1.3659 (Riccati and slycot agree); the loop is a
         # suboptimal central controller just above it
         assert 1.3659 <= value < 1.5
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_schur_screening_agrees_with_exact_evaluation(seed):
+    # The start of the iteration is screened through a complex Schur form; it must agree
+    # with the batched LU evaluation (sigma_max) to well inside the 1e-6 band within which
+    # the candidates are re-evaluated exactly (the largest difference seen, on a stiff
+    # GIMC closed loop, is 4e-9 relative).
+    from lmi_gimc.norms import _screen, sigma_max
+
+    rng = np.random.default_rng(seed)
+    n, p, m = 3 + 4 * seed, 1 + seed % 3, 1 + (seed + 1) % 3
+    A = rng.standard_normal((n, n))
+    A -= (max(np.linalg.eigvals(A).real) + 0.1) * np.eye(n)
+    B, C, D = (rng.standard_normal(s) for s in ((n, m), (p, n), (p, m)))
+    w = np.concatenate([[0.0], np.logspace(-3, 3, 200)])
+    exact = sigma_max(A, B, C, D, w)
+    assert np.max(np.abs(_screen(A, B, C, D, w) - exact) / exact) < 1e-10
+
+
+def test_plateau_start_is_the_exact_maximum():
+    # A GIMC closed loop (seed problem, W2 = 0.1) whose σ̄ is flat to 1e-9 over
+    # ω ∈ [0, 0.01]: the screened maximum sits elsewhere on the plateau than the exact
+    # one, and the norm must still be at least every exactly evaluated candidate
+    # (a lower bound of the norm by definition) -- up to the accuracy of σ̄ evaluations on
+    # this realisation (cond A = 2.6e7): 1.2e-10 against 40-digit arithmetic, and
+    # 2.4e-10 between the balanced and the unbalanced realisation, so 1e-9.
+    from lmi_gimc import hinfsyn, lft
+    from lmi_gimc.gimc_design import problem_plant
+    from lmi_gimc.norms import sigma_max
+    from lmi_gimc.problem import load_problem
+
+    pr = load_problem("problems/hydraulic_actuator.toml").with_params({"W2.constant": 0.1})
+    P, nm, nc, _ = problem_plant(pr)
+    CL = lft(P, hinfsyn(P, nm, nc, method="lmi").controller, nm, nc)
+    A, B, C, D = (np.asarray(M, float) for M in (CL.A, CL.B, CL.C, CL.D))
+    w = np.concatenate([[0.0], np.logspace(-8, -1, 400)])
+    assert hinf_norm(CL) >= np.max(sigma_max(A, B, C, D, w)) * (1 - 1e-9)

@@ -88,3 +88,60 @@ def test_input_disturbance_and_noise(pi):
     assert 0 < dev < 0.05  # the noise shows, attenuated by the loop, and is reproducible
     again = simulate(pi, Scenario(horizon=5.0, noise_std=0.01, n_points=1001), seed=3)
     assert np.array_equal(noisy.y, again.y)
+
+
+# -- exact step responses (systems.step_responses) -----------------------------------------
+def _random_stable(n, m, p, seed, dt=0):
+    rng = np.random.default_rng(seed)
+    A = rng.standard_normal((n, n))
+    if dt:
+        A *= 0.9 / max(abs(np.linalg.eigvals(A)))
+    else:
+        A -= (max(np.linalg.eigvals(A).real) + 0.5) * np.eye(n)
+    return A, rng.standard_normal((n, m)), rng.standard_normal((p, n)), \
+        rng.standard_normal((p, m))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_step_responses_match_control(seed):
+    # independent references: control.step_response (scipy's ZOH discretisation, one input
+    # at a time) on a uniform grid from 0, and the closed form
+    # y(t) = C A^-1 (e^{At} - I) B + D on offset and nonuniform grids. All are exact for a
+    # step, so they agree to rounding: 1e-9 relative to the response's size covers the
+    # exponentials' ~1e-13 and 2000 recurrences.
+    import scipy.linalg as sla
+
+    from lmi_gimc.systems import step_responses
+
+    A, B, C, D = _random_stable(7, 3, 2, seed)
+    t = np.linspace(0.0, 8.0, 2001)
+    ours = step_responses(A, B, C, D, 0, t)
+    ref = np.asarray(ct.step_response(ct.ss(A, B, C, D), T=t, squeeze=False).outputs)
+    assert ours.shape == (t.size, 2, 3)
+    assert np.max(np.abs(np.moveaxis(ours, 0, -1) - ref)) < 1e-9 * np.max(np.abs(ref))
+    for t in (np.linspace(0.5, 3.0, 37), np.sort(np.random.default_rng(seed).uniform(0, 5, 300))):
+        ours = step_responses(A, B, C, D, 0, t)
+        ref = np.array([C @ np.linalg.solve(A, (sla.expm(A * ti) - np.eye(7)) @ B) + D
+                        for ti in t])
+        assert np.max(np.abs(ours - ref)) < 1e-9 * np.max(np.abs(ref))
+
+
+def test_step_responses_discrete_and_static():
+    from lmi_gimc.systems import step_responses
+
+    A, B, C, D = _random_stable(5, 2, 3, 7, dt=0.1)
+    t = np.arange(0, 301) * 0.1
+    ours = step_responses(A, B, C, D, 0.1, t)
+    ref = np.asarray(ct.step_response(ct.ss(A, B, C, D, 0.1), T=t, squeeze=False).outputs)
+    assert np.max(np.abs(np.moveaxis(ours, 0, -1) - ref)) < 1e-10 * np.max(np.abs(ref))
+    # a closed form: x[k] = sum_{j<k} A^j B, so the final value tends to C (I - A)^-1 B + D
+    dc = C @ np.linalg.solve(np.eye(5) - A, B) + D
+    long = step_responses(A, B, C, D, 0.1, [0.0, 1000.0])
+    assert np.allclose(long[1], dc, rtol=1e-9, atol=1e-12)
+    static = step_responses(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((3, 0)), D, 0,
+                            [0.0, 1.0])
+    assert np.array_equal(static, np.broadcast_to(D, (2, 3, 2)))
+    with pytest.raises(Exception, match="multiples of dt"):
+        step_responses(A, B, C, D, 0.1, [0.05])
+    with pytest.raises(Exception, match="nondecreasing"):
+        step_responses(A, B, C, D, 0, [1.0, 0.5])

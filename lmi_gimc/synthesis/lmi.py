@@ -487,6 +487,7 @@ class _ClarabelSDP:
         self.sizes = sizes
         self.nvar = nvar
         self.n_solves = 0
+        self._objective = None
 
     def solve(self, data: list[tuple[np.ndarray, np.ndarray]], solver: str,
               options: dict[str, Any]) -> dict[str, Any]:
@@ -521,15 +522,17 @@ class _ClarabelSDP:
         if options.get("input_sparse_dropzeros", True):
             mask = At != 0
             var, row = np.nonzero(mask)  # column by column: CSC order
-            indptr = np.zeros(ncol + 1, dtype=np.int64)
+            indptr = np.zeros(ncol + 1, dtype=np.int32)  # int32: scipy skips a downcast
             np.cumsum(mask.sum(axis=1), out=indptr[1:])
-            A = sp.csc_matrix((At[var, row], row, indptr), shape=Ad.shape)
+            A = sp.csc_matrix((At[var, row], row.astype(np.int32), indptr), shape=Ad.shape)
         else:  # every entry stored, zeros included
             A = sp.csc_matrix((At.ravel(), np.tile(np.arange(rows), ncol),
                                np.arange(0, rows * ncol + 1, rows)), shape=Ad.shape)
-        q = np.zeros(self.nvar)
-        q[-1] = 1.0
-        Pq = sp.csc_matrix((self.nvar, self.nvar))
+        if self._objective is None:  # minimise x[-1]: no quadratic term
+            q = np.zeros(self.nvar)
+            q[-1] = 1.0
+            self._objective = (sp.csc_matrix((self.nvar, self.nvar)), q)
+        Pq, q = self._objective
         t1 = time.perf_counter()
         try:
             sol = clarabel.DefaultSolver(Pq, q, A, b, cones, settings).solve()
