@@ -196,6 +196,24 @@ def design_gimc(problem: Problem, method: str = "lmi", *, form: str | None = Non
     return GimcDesign(problem=problem, method=method, form=form, design=design, Q=Q)
 
 
+_PI_RS: dict[tuple, RobustStability] = {}
+
+
+def _pi_key(loop: GimcLoop, unc) -> tuple:
+    """Exact identity of (G_N, K0, uncertainty): their realisations' bytes."""
+    def ss_bytes(sys):
+        return tuple(np.ascontiguousarray(M, dtype=float).tobytes() + bytes(str(np.shape(M)),
+                                                                            "ascii")
+                     for M in (sys.A, sys.B, sys.C, sys.D)) + (str(sys.dt),)
+    if unc is None:
+        u: tuple = ("bound", 1.0)
+    elif unc.weight is not None:
+        u = ("weight",) + ss_bytes(as_statespace(unc.weight)) + (unc.bound,)
+    else:
+        u = ("bound", float(unc.bound))
+    return ss_bytes(loop.G_N) + ss_bytes(loop.K0) + u
+
+
 @dataclass
 class GimcDesign:
     """A GIMC design: the Youla parameter, its H∞ design and the analysis of the loop.
@@ -231,8 +249,18 @@ class GimcDesign:
 
     @cached_property
     def robust_stability(self) -> dict[str, RobustStability]:
-        """Small-gain test for the problem's multiplicative uncertainty, PI and GIMC."""
-        return {"PI": self._rs(self.pi_loop), "GIMC": self._rs(self.loop)}
+        """Small-gain test for the problem's multiplicative uncertainty, PI and GIMC.
+
+        The PI figure depends on G_N, K0 and the uncertainty only; it is kept per process
+        for the last few of them (a sweep over the weights computes it once).
+        """
+        key = _pi_key(self.pi_loop, self.problem.uncertainty)
+        pi = _PI_RS.get(key)
+        if pi is None:
+            pi = _PI_RS[key] = self._rs(self.pi_loop)
+            while len(_PI_RS) > 16:
+                _PI_RS.pop(next(iter(_PI_RS)))
+        return {"PI": pi, "GIMC": self._rs(self.loop)}
 
     @cached_property
     def rejection_improvement_db(self) -> dict[float, float]:
@@ -247,14 +275,14 @@ class GimcDesign:
         w = np.asarray(REJECTION_FREQUENCIES, dtype=float)
         return dict(zip(REJECTION_FREQUENCIES, self._improvement(w).tolist(), strict=True))
 
-    @cached_property
-    def _inner_sensitivity(self) -> ct.StateSpace:
-        G = as_statespace(self.problem.plant)
-        return ct.ss(np.zeros((0, 0)), np.zeros((0, G.noutputs)), np.zeros((G.noutputs, 0)),
-                     np.eye(G.noutputs)) - G * self.Q
-
     def _improvement(self, w):
-        s = np.linalg.svd(frequency_response(self._inner_sensitivity, w), compute_uv=False)[:, 0]
+        # I − G_N(jω) Q(jω) from the two factors' responses: the same values as the
+        # response of the product's realisation, at a fraction of the cost (the solves
+        # scale with the cube of each factor's order, not of their sum)
+        G = frequency_response(self.loop.G_N, w)
+        S = np.eye(G.shape[1])[None] - G @ frequency_response(self.Q, w)
+        s = np.abs(S[:, 0, 0]) if S.shape[1:] == (1, 1) else \
+            np.linalg.svd(S, compute_uv=False)[:, 0]
         with np.errstate(divide="ignore"):
             return -20 * np.log10(s)
 

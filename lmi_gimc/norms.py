@@ -137,10 +137,27 @@ def _imaginary_eigs(A, B, C, D, gamma) -> np.ndarray:
 
     (x, adjoint state, input v, output u with G v = γ u, Gᴴ u = γ v). Unlike the
     Hamiltonian it needs no inverse of DᵀD - γ²I, which is nearly singular when γ is
-    close to ‖D‖ -- exactly when the lower bound starts at the ω = ∞ value.
+    close to ‖D‖ -- exactly when the lower bound starts at the ω = ∞ value. When
+    ‖D‖ ≤ 0.9·γ that inverse is harmless and the Hamiltonian (the same eigenvalues, a smaller
+    standard eigenproblem) is used instead.
     """
     n = A.shape[0]
     p, m = D.shape
+    d_norm = float(np.linalg.norm(D, 2)) if D.size else 0.0
+    if d_norm <= 0.9 * gamma:
+        # γ well above ‖D‖: eliminate (v, u) -- the algebraic block [[D, −γI], [−γI, Dᵀ]]
+        # has singular values γ ± σ_i(D), condition ≤ 19 -- and take the eigenvalues of the
+        # 2n × 2n Hamiltonian (a standard eigenproblem, ~3× cheaper than the QZ of the
+        # pencil): H = [[F, γ B R⁻¹ Bᵀ], [−γ Cᵀ S⁻¹ C, −Fᵀ]], F = A + B R⁻¹ Dᵀ C,
+        # R = γ²I − DᵀD, S = γ²I − DDᵀ
+        g2 = gamma * gamma
+        Ri_Dt = np.linalg.solve(g2 * np.eye(m) - D.T @ D, np.hstack([D.T @ C, B.T]))
+        F = A + B @ Ri_Dt[:, :n]
+        H = np.block([[F, gamma * (B @ Ri_Dt[:, n:])],
+                      [-gamma * (C.T @ np.linalg.solve(g2 * np.eye(p) - D @ D.T, C)), -F.T]])
+        with np.errstate(all="ignore"):
+            lam = np.linalg.eigvals(H)
+        return _near_axis(lam)
     M = np.block([
         [A, np.zeros((n, n)), B, np.zeros((n, p))],
         [np.zeros((n, n)), -A.T, np.zeros((n, m)), -C.T],
@@ -151,6 +168,11 @@ def _imaginary_eigs(A, B, C, D, gamma) -> np.ndarray:
     E[:2 * n, :2 * n] = np.eye(2 * n)
     with np.errstate(all="ignore"):
         lam = sla.eigvals(M, E)
+    return _near_axis(lam)
+
+
+def _near_axis(lam: np.ndarray) -> np.ndarray:
+    """Nonnegative ω of the (numerically) imaginary eigenvalues jω among ``lam``."""
     lam = lam[np.isfinite(lam)]
     if lam.size == 0:
         return np.zeros(0)

@@ -47,3 +47,24 @@ def test_run_quick_writes_report(tmp_path):
     # the n = 6 scaling row and a fitted-exponent row exist
     assert any(line.startswith("| 6 |") for line in lines)
     assert any(line.startswith("| fitted exponent") for line in lines)
+
+
+def test_sweep_bench_runs_and_reports_ratios(tmp_path):
+    # benchmarks/sweep_bench.py end to end on 3 points, one repetition: the table has the
+    # synthesis / bare ratio of each method (a figure, not checked against the target:
+    # timings are not pass/fail) and --out writes the same markdown
+    out = tmp_path / "SWEEP.md"
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "sweep_bench.py"), "--points", "3",
+         "--repeat", "1", "--methods", "lmi,youla", "--out", str(out)],
+        capture_output=True, text=True, timeout=300, cwd=str(ROOT))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    text = out.read_text(encoding="utf-8")
+    assert proc.stdout.strip() == text.strip()
+    rows = [line for line in text.splitlines() if line.startswith(("| lmi |", "| youla |"))]
+    assert len(rows) == 2
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert cells[1] == "3 / 3"  # every point designed and verified
+        ratio = float(cells[4].strip("*").rstrip("×"))
+        assert ratio >= 1.0  # the method's time includes the solver's

@@ -229,3 +229,18 @@ def test_plateau_start_is_the_exact_maximum():
     A, B, C, D = (np.asarray(M, float) for M in (CL.A, CL.B, CL.C, CL.D))
     w = np.concatenate([[0.0], np.logspace(-8, -1, 400)])
     assert hinf_norm(CL) >= np.max(sigma_max(A, B, C, D, w)) * (1 - 1e-9)
+
+
+@pytest.mark.parametrize("gamma,expected", [
+    (0.5, 2.0),                             # ‖D‖ ≤ 0.9γ: the Hamiltonian
+    (0.105, math.sqrt((1.21 - 0.105**2) / (0.105**2 - 0.01))),  # ‖D‖ = 0.1: the pencil
+])
+def test_crossing_frequencies_closed_form(gamma, expected):
+    # G = 0.1 + 1/(s + 1): |G(jω)|² = (1.21 + 0.01ω²)/(1 + ω²) = γ² at
+    # ω² = (1.21 − γ²)/(γ² − 0.01); both eigenvalue routes must find exactly that ω
+    from lmi_gimc.norms import _imaginary_eigs
+
+    A, B, C, D = (np.array([[v]]) for v in (-1.0, 1.0, 1.0, 0.1))
+    w = _imaginary_eigs(A, B, C, D, gamma)
+    # (the pencil returns the crossing twice: its ±jω pair rounds apart at 1e-14)
+    assert w.size >= 1 and np.allclose(w, expected, rtol=1e-10, atol=0)

@@ -720,12 +720,15 @@ def _lmi_level0(b: PlantBlocks, discrete: bool, which: str) -> tuple[_LmiData, n
         Nfull = _null(np.hstack([b.C2, b.D21]))
     nz, nw = C1.shape[0], B1.shape[1]
     m1 = Nfull.shape[1]
-    W = sla.block_diag(Nfull, np.eye(nw))
+    W = np.zeros((n + nz + nw, m1 + nw))
+    W[:n + nz, :m1] = Nfull
+    W[n + nz:, m1:] = np.eye(nw)
     M0 = np.zeros((n + nz + nw, n + nz + nw))
     M0[:n, n + nz:] = B1
     M0[n:n + nz, n + nz:] = D11
     M0 = M0 + M0.T
-    Mg = -sla.block_diag(np.zeros((n, n)), np.eye(nz + nw))
+    Mg = np.zeros_like(M0)
+    Mg[n:, n:] = -np.eye(nz + nw)
     Nx, Nz = Nfull[:n], Nfull[n:]
     K = np.hstack([A.T @ Nx + C1.T @ Nz, np.zeros((n, nw))])
     N = np.hstack([Nx, np.zeros((n, nw))])
@@ -733,7 +736,6 @@ def _lmi_level0(b: PlantBlocks, discrete: bool, which: str) -> tuple[_LmiData, n
         terms = [(K, K, 0.5), (N, N, -0.5)]
     else:
         terms = [(K, N, 1.0)]
-    del m1
     return _LmiData(W.T @ M0 @ W, W.T @ Mg @ W, terms), Nfull
 
 
@@ -825,10 +827,10 @@ def _triu(r: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _similar(b: PlantBlocks, G: np.ndarray) -> PlantBlocks:
     """The plant in coordinates ``x = G x̂``."""
-    lu = sla.lu_factor(G)
-    return PlantBlocks(
-        sla.lu_solve(lu, b.A @ G), sla.lu_solve(lu, b.B1), sla.lu_solve(lu, b.B2),
-        b.C1 @ G, b.C2 @ G, b.D11, b.D12, b.D21, b.D22, b.dt)
+    n, nw = b.n, b.nw
+    X = np.linalg.solve(G, np.hstack([b.A @ G, b.B1, b.B2]))  # one factorisation
+    return PlantBlocks(X[:, :n], X[:, n:n + nw], X[:, n + nw:],
+                       b.C1 @ G, b.C2 @ G, b.D11, b.D12, b.D21, b.D22, b.dt)
 
 
 def _spectral(M: np.ndarray) -> float:
