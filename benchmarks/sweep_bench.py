@@ -17,7 +17,7 @@ Usage::
 
     python benchmarks/sweep_bench.py [--points 24] [--repeat 3] [--methods lmi,youla]
         [--no-analyse] [--no-naive] [--problem problems/sp_example_3_8_mimo.toml]
-        [--set NAME=VALUE] [--axis AXIS] [--out benchmarks/SWEEP.md]
+        [--set NAME=VALUE | --as-is] [--axis AXIS] [--out benchmarks/SWEEP.md]
 """
 
 from __future__ import annotations
@@ -129,13 +129,17 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
                     help="fixed parameter of the base problem (repeatable; default for the "
                          "seed problem: W2.constant=0.1, the regular variant)")
+    ap.add_argument("--as-is", action="store_true",
+                    help="the problem file as it is (for the seed: the singular W2-free "
+                         "problem)")
     ap.add_argument("--axis", default="W1.dc_gain=10:1000:log{points}",
                     help="sweep axis; {points} is replaced by --points")
     ap.add_argument("--out", default=None, help="also write the markdown to this file")
     args = ap.parse_args(argv)
     fixed = args.set
     if fixed is None:
-        fixed = ["W2.constant=0.1"] if args.problem.endswith("hydraulic_actuator.toml") else []
+        fixed = ["W2.constant=0.1"] if (args.problem.endswith("hydraulic_actuator.toml")
+                                        and not args.as_is) else []
     params = {}
     for item in fixed:
         name, _, value = item.partition("=")
