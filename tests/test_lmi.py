@@ -598,13 +598,15 @@ def test_discretised_singular_seed_gamma_opt_not_undercut():
     a small gap and residuals, unconfirmed by its neighbours; selecting it put γ_b =
     1.01·γ_opt below the infimum (measured). γ_opt must not undercut the continuous
     infimum by more than 1e-3 relative (then γ_b = 1.01·γ_opt is still above it; measured:
-    0.660162, 4.4e-3 *above*, the known inaccuracy of this stiff discretisation), and the
-    1 % backoff is reached.
+    0.660162, 4.4e-3 *above*, the known inaccuracy of this stiff discretisation), the
+    stated accuracy must cover the infimum (it reaches down to the unconfirmed passes:
+    0.0325; the neighbour change alone, 0.0022, did not), and the 1 % backoff is reached.
     """
     P = ct.c2d(seed_plant(None), 0.01, method="tustin")
     ref = hinfsyn_lmi(seed_plant(None), 1, 1).gamma_opt
     d = hinfsyn_lmi(P, 1, 1)
     assert d.gamma_opt >= ref * (1 - 1e-3)
+    assert abs(d.gamma_opt - ref) <= d.gamma_opt_accuracy
     _check_design(d)
     # every level the log calls ok was verified when it mattered, or never needed
     for h in d.info["homotopy"]:

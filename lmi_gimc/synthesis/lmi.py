@@ -46,7 +46,8 @@ seed: 4e-2). Three devices give the infimum to ~1e-7 instead:
 These LMIs are solved non-strictly (margin 0: ``γ_opt`` is an infimum, and a margin as
 small as ``1e-9·‖data‖`` moved it by 1e-3 on a discretised seed problem).
 ``gamma_opt_accuracy = max(|primal − dual| of the selected pass, change of γ to the
-neighbouring passes, max(pass_rtol, 1e-6)·γ_opt)`` states the agreement of the solver and of the
+neighbouring passes, distance down to the lowest unconfirmed acceptable pass,
+max(pass_rtol, 1e-6)·γ_opt)`` states the agreement of the solver and of the
 passes; it is not a certified bound (no certified dual bound exists in general when the
 primal optimum is not attained). The tests compare ``γ_opt`` with independent values: a
 Riccati bisection and slycot on regular problems, an independent regular formulation of
@@ -1068,7 +1069,14 @@ def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_ca
     # floor 1e-6 relative: the agreement measured against independent references is
     # 2e-8..1.5e-7 when the passes end "optimal" (more when they end "optimal_inaccurate",
     # which the gap term then covers)
-    accuracy = max(gap, change, max(pass_rtol, 1e-6) * abs(gamma))
+    # acceptable passes below the selected one that no neighbour confirmed: evidence that
+    # the infimum may lie lower (the passes were still descending when they stopped), so
+    # the stated accuracy reaches down to the lowest of them. On the Tustin-discretised
+    # singular seed the selected pass is 0.66016, unconfirmed ones 0.65799 and 0.62768,
+    # and the infimum 0.657274: the neighbour change alone (0.0022) did not cover it
+    below = [r["gamma"] for r in solved if _acceptable(r) and r["gamma"] < gamma]
+    spread = gamma - min(below) if below else 0.0
+    accuracy = max(gap, change, spread, max(pass_rtol, 1e-6) * abs(gamma))
     passes[best["index"]]["note"] = (passes[best["index"]].get("note", "") + " selected").strip()
     return {"gamma": gamma, "accuracy": accuracy, "passes": passes, "gap": gap,
             "last_change": change, "status": best["status"]}
@@ -1845,7 +1853,8 @@ class LmiSynthesizer:
             "gamma_gap": g["gap"],
             "gamma_last_change": g["last_change"],
             "accuracy_method": "max(|primal - dual| of the selected pass, change of gamma to "
-                               "the neighbouring rescaling passes, max(pass_rtol, 1e-6) * "
+                               "the neighbouring rescaling passes, distance down to the "
+                               "lowest unconfirmed acceptable pass, max(pass_rtol, 1e-6) * "
                                "gamma_opt)",
             "structure": {"n": n, "R_limit_order": st.R.r, "S_limit_order": st.S.r,
                           "R_levels": st.R.levels, "S_levels": st.S.levels,
