@@ -725,3 +725,19 @@ def test_psd_decision_with_vanishing_filter_solution():
     # the test is monotone above γ_opt on this plant
     for g in (1.01 * ref, 1.1 * ref, 1.2, 1.5, 3.0):
         assert riccati_feasible(P, nmeas, ncon, g)[0], g
+
+
+def test_h2_riccati_pair_solved_once(monkeypatch):
+    # the γ bracket's H2 controller and the Hankel lower bound use the same (X2, Y2): one
+    # solve per design (they were solved twice)
+    calls = []
+    original = riccati_module._h2_solutions
+
+    def counting(nrm):
+        calls.append(1)
+        return original(nrm)
+
+    monkeypatch.setattr(riccati_module, "_h2_solutions", counting)
+    d = hinfsyn(seed_plant(0.1), 1, 1, method="riccati")
+    assert d.verified
+    assert len(calls) == 1

@@ -123,6 +123,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import control as ct
@@ -378,6 +379,12 @@ class _Normalized:
     @property
     def n(self) -> int:
         return self.A.shape[0]
+
+    @cached_property
+    def h2(self):
+        """``(X2, Y2, F2, L2)`` of :func:`_h2_solutions`, solved once (the H2 controller
+        of the γ bracket and the Hankel bound both use them)."""
+        return _h2_solutions(self)
 
     @property
     def m1(self) -> int:
@@ -774,7 +781,7 @@ def _h2_gains(nrm: _Normalized):
     ``X2``, ``Y2`` the stabilising solutions of the H2 Riccati equations (with cross
     terms), so that ``A + B2F2`` and ``A + L2C2`` are stable. None if either solve fails.
     """
-    sol = _h2_solutions(nrm)
+    sol = nrm.h2
     return None if sol is None else sol[2:]
 
 
@@ -868,7 +875,7 @@ def _hankel_bound(nrm: _Normalized) -> tuple[float, str]:
     """
     if nrm.n == 0:
         return 0.0, ""  # G is a constant matrix: no antistable part
-    sol = _h2_solutions(nrm)
+    sol = nrm.h2
     if sol is None:
         return math.nan, "H2 Riccati equation failed"
     X2, Y2, F2, L2 = sol
