@@ -67,9 +67,15 @@ def bench_method(problem, axis: str, method: str, analyse: bool, naive: bool) ->
            "wall_per_point": wall / len(df), "reasons": sorted(set(df["reason"].dropna()))}
     if len(good) == 0:
         return res
-    warm = good.iloc[1:] if len(good) > 1 else good  # the first point compiles
+    # the first point compiles (and computes the PI loop's robust stability): it is left
+    # out of the medians, whether or not it succeeded
+    first = df["point"].iloc[0]
+    warm = good[good["point"] != first]
+    if len(warm) == 0:
+        warm = good
     res.update(
-        first_synthesis=float(good["synthesis_time"].iloc[0]),
+        first_synthesis=(float(good["synthesis_time"].iloc[0])
+                         if good["point"].iloc[0] == first else float("nan")),
         synthesis=_median(warm["synthesis_time"]),
         compile=_median(warm["compile_time"]),
         solve=_median(warm["solve_time"]),
@@ -163,7 +169,7 @@ def main(argv=None) -> int:
            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for m in methods:
         rs = runs[m]
-        ok = "; ".join(f"{r['ok']} / {r['points']}" for r in rs[:1])
+        ok = " ".join(sorted({f"{r['ok']} / {r['points']}" for r in rs}))
         if not any("synthesis" in r for r in rs):
             out.append(f"| {m} | {ok} | — | — | — | — | — | — | — | — | — | — |")
             continue

@@ -137,51 +137,45 @@ def _imaginary_eigs(A, B, C, D, gamma) -> np.ndarray:
 
     (x, adjoint state, input v, output u with G v = γ u, Gᴴ u = γ v). Unlike the
     Hamiltonian it needs no inverse of DᵀD - γ²I, which is nearly singular when γ is
-    close to ‖D‖ -- exactly when the lower bound starts at the ω = ∞ value. When
-    ‖D‖ ≤ 0.9·γ that inverse is harmless and the Hamiltonian (the same eigenvalues, a smaller
-    standard eigenproblem) is used instead.
+    close to ‖D‖ -- exactly when the lower bound starts at the ω = ∞ value. (The
+    Hamiltonian is not used even when ‖D‖ ≪ γ: its blocks B R⁻¹ Bᵀ/γ and Cᵀ S⁻¹ C/γ can
+    be far larger than A on ill-conditioned realisations, and a trial found a case,
+    cond A = 1.8e11, where its crossing eigenvalues had real parts 17× those of the pencil's
+    and fell outside the threshold below: the norm came out 1e-5 too low.)
     """
     n = A.shape[0]
     p, m = D.shape
-    d_norm = float(np.linalg.norm(D, 2)) if D.size else 0.0
-    if d_norm <= 0.9 * gamma:
-        # γ well above ‖D‖: eliminate (v, u) -- the algebraic block [[D, −γI], [−γI, Dᵀ]]
-        # has singular values γ ± σ_i(D), condition ≤ 19 -- and take the eigenvalues of the
-        # 2n × 2n Hamiltonian (a standard eigenproblem, ~3× cheaper than the QZ of the
-        # pencil): H = [[F, γ B R⁻¹ Bᵀ], [−γ Cᵀ S⁻¹ C, −Fᵀ]], F = A + B R⁻¹ Dᵀ C,
-        # R = γ²I − DᵀD, S = γ²I − DDᵀ
-        g2 = gamma * gamma
-        Ri_Dt = np.linalg.solve(g2 * np.eye(m) - D.T @ D, np.hstack([D.T @ C, B.T]))
-        F = A + B @ Ri_Dt[:, :n]
-        H = np.block([[F, gamma * (B @ Ri_Dt[:, n:])],
-                      [-gamma * (C.T @ np.linalg.solve(g2 * np.eye(p) - D @ D.T, C)), -F.T]])
-        with np.errstate(all="ignore"):
-            lam = np.linalg.eigvals(H)
-        return _near_axis(lam)
+    # Exact rescalings that leave the crossing frequencies unchanged: G/γ against 1
+    # (B, C by 1/√γ, D by 1/γ) and the scalar state scaling x -> x/α that equalises ‖B‖
+    # and ‖C‖. Without them QZ lost the crossings of a Tustin-discretised Q (‖C‖ = 1e8,
+    # ‖B‖ = 1.8, γ = 1e5 after the bilinear map: real parts 0.2·|λ|; the norm came out
+    # 7.2e-4 low); with them they are found to rounding.
+    nb, nc = float(np.linalg.norm(B)), float(np.linalg.norm(C))
+    alpha = math.sqrt(nc / nb) if nb > 0 and nc > 0 else 1.0
+    sg = math.sqrt(gamma)
+    B, C, D = B * (alpha / sg), C / (alpha * sg), D / gamma
     M = np.block([
         [A, np.zeros((n, n)), B, np.zeros((n, p))],
         [np.zeros((n, n)), -A.T, np.zeros((n, m)), -C.T],
-        [C, np.zeros((p, n)), D, -gamma * np.eye(p)],
-        [np.zeros((m, n)), B.T, -gamma * np.eye(m), D.T],
+        [C, np.zeros((p, n)), D, -np.eye(p)],
+        [np.zeros((m, n)), B.T, -np.eye(m), D.T],
     ])
     E = np.zeros_like(M)
     E[:2 * n, :2 * n] = np.eye(2 * n)
     with np.errstate(all="ignore"):
         lam = sla.eigvals(M, E)
-    return _near_axis(lam)
-
-
-def _near_axis(lam: np.ndarray) -> np.ndarray:
-    """Nonnegative ω of the (numerically) imaginary eigenvalues jω among ``lam``."""
     lam = lam[np.isfinite(lam)]
     if lam.size == 0:
         return np.zeros(0)
     scale = max(1.0, np.max(np.abs(lam)))
     # Loose on purpose: a false candidate only costs one σ̄ evaluation, a missed one
-    # would end the iteration early. Near the peak the crossing eigenvalues coalesce and
-    # QZ places them with an error of order sqrt(eps)·‖M‖ (seen: real parts 2e-6·|λ| for a
-    # ζ = 1e-4 resonance), so the threshold is 1e-4 relative.
-    near = np.abs(lam.real) <= 1e-4 * np.maximum(np.abs(lam), 1e-3 * scale)
+    # ends the iteration early with a value below the norm. Near the peak the crossing
+    # eigenvalues coalesce and QZ places them with an error of order sqrt(eps)·‖M‖ (seen:
+    # real parts 2e-6·|λ| for a ζ = 1e-4 resonance), and on ill-conditioned realisations
+    # far more: the T_ur map of the seed's GIMC loop (cond A = 3e11) has its crossings
+    # at ±j19.84, ±j20.62 with real parts 4e-4·|λ|; a threshold of 1e-4 missed them and
+    # the norm came out 8.9e-4 low. Hence 1e-2 relative.
+    near = np.abs(lam.real) <= 1e-2 * np.maximum(np.abs(lam), 1e-3 * scale)
     w = np.abs(lam[near].imag)
     return np.unique(np.round(w, 14))
 

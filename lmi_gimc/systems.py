@@ -471,8 +471,10 @@ def step_responses(A, B, C, D, dt, t) -> np.ndarray:
         if t[0] > 0:
             x0 = flow(t[0])[1]
         d = np.diff(t)
-        if d.size == 0 or np.ptp(d) <= 1e-12 * max(t[-1], 1.0):
-            h = float(d.mean()) if d.size else 0.0
+        h = (t[-1] - t[0]) / d.size if d.size else 0.0
+        # uniform when every time is within 1e-12·t[-1] of t[0] + k·h (relative, no
+        # absolute floor: a picosecond grid is not uniform by accident)
+        if d.size == 0 or np.max(np.abs(t - (t[0] + h * np.arange(t.size)))) <= 1e-12 * t[-1]:
             if h > 0:
                 X = _recurrence(*flow(h), x0, t.size)
             else:

@@ -232,15 +232,67 @@ def test_plateau_start_is_the_exact_maximum():
 
 
 @pytest.mark.parametrize("gamma,expected", [
-    (0.5, 2.0),                             # ‖D‖ ≤ 0.9γ: the Hamiltonian
-    (0.105, math.sqrt((1.21 - 0.105**2) / (0.105**2 - 0.01))),  # ‖D‖ = 0.1: the pencil
+    (0.5, 2.0),
+    (0.105, math.sqrt((1.21 - 0.105**2) / (0.105**2 - 0.01))),  # γ close to ‖D‖ = 0.1
 ])
 def test_crossing_frequencies_closed_form(gamma, expected):
     # G = 0.1 + 1/(s + 1): |G(jω)|² = (1.21 + 0.01ω²)/(1 + ω²) = γ² at
-    # ω² = (1.21 − γ²)/(γ² − 0.01); both eigenvalue routes must find exactly that ω
+    # ω² = (1.21 − γ²)/(γ² − 0.01): the pencil's imaginary eigenvalues are exactly that ω
     from lmi_gimc.norms import _imaginary_eigs
 
     A, B, C, D = (np.array([[v]]) for v in (-1.0, 1.0, 1.0, 0.1))
     w = _imaginary_eigs(A, B, C, D, gamma)
     # (the pencil returns the crossing twice: its ±jω pair rounds apart at 1e-14)
     assert w.size >= 1 and np.allclose(w, expected, rtol=1e-10, atol=0)
+
+
+@pytest.fixture(scope="module")
+def seed_gimc():
+    from lmi_gimc.gimc_design import design_gimc
+    from lmi_gimc.problem import load_problem
+
+    return design_gimc(load_problem("problems/hydraulic_actuator.toml"), method="lmi")
+
+
+def test_tustin_preserves_the_norm_of_a_high_gain_q(seed_gimc):
+    # The bilinear (Tustin) map preserves the H∞ norm exactly, an independent reference.
+    # The seed's Q (gain ~1e5, poles to 1e4 rad/s) discretised at 0.01 s: after the
+    # internal bilinear map ‖C‖ = 1e8, ‖B‖ = 1.8, and an unscaled pencil lost the
+    # crossings (the norm came out 7.2e-4 low, 98655.3 against 98726.1). 1e-8: the
+    # agreement of two certified values (tol 1e-10 each) on a realisation of cond 1.6e3,
+    # with margin for the rounding of the discretisation.
+    Q = seed_gimc.Q
+    assert hinf_norm(ct.c2d(Q, 0.01, method="tustin")) == pytest.approx(hinf_norm(Q),
+                                                                        rel=1e-8)
+
+
+def test_ill_conditioned_loop_map_not_below_grid(seed_gimc):
+    # T_ur of the seed's GIMC loop (13 states, cond A = 3e11): two resonances at ~20
+    # rad/s; the crossing eigenvalues come out with real parts 4e-4·|λ| and a 1e-4
+    # threshold missed them (the norm was 8.9e-4 below this grid). 1e-8: the accuracy
+    # of σ̄ evaluations on this realisation (checked against 50-digit arithmetic: 6e-13
+    # at the peak; the grid itself is evaluated on the unbalanced realisation).
+    T = seed_gimc.loop.maps()["ur"]
+    w = np.linspace(15.0, 25.0, 20001)
+    grid = np.max(np.abs(frequency_response(T, w)[:, 0, 0]))
+    assert hinf_norm(T) >= grid * (1 - 1e-8)
+
+
+def test_non_normal_realisation_keeps_its_crossings():
+    # cond A = 1.8e11 with a Hamiltonian 200× larger than A: the crossing eigenvalues at
+    # γ ≈ 0.2512 must still be found (a Hamiltonian route returned 1e-5 low). Reference:
+    # σ̄ at the peak frequency in 50-digit arithmetic, 0.251230814078074; the value is
+    # attained to the accuracy of double-precision σ̄ on this realisation (1e-8).
+    A = np.array([[-4945.9669843874535, 152533.6893856797, -3065.2700867640847,
+                   -111452.01598162917],
+                  [-160.59962514001228, 4952.976911438648, -98.47561193972152,
+                   -3618.4355426581583],
+                  [13.066093622562342, -403.3657872692261, 2.71335074469179,
+                   289.02706890122937],
+                  [-0.762, 23.595610884555274, 0.734394724441306, -16.937277795886256]])
+    B = np.array([[-4518.4453625495935, 3912.6215237324495],
+                  [-146.77115770590785, 127.1184192467507],
+                  [11.780554966553423, -10.313303539380778], [-0.661, 0.612]])
+    C = np.array([[1.777, -55.81966344075423, -12.79841520323607, 18.046243444048805]])
+    value = hinf_norm(ct.ss(A, B, C, np.zeros((1, 2))))
+    assert value == pytest.approx(0.251230814078074, rel=1e-8)

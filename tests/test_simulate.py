@@ -126,6 +126,16 @@ def test_step_responses_match_control(seed):
         assert np.max(np.abs(ours - ref)) < 1e-9 * np.max(np.abs(ref))
 
 
+def test_step_responses_picosecond_grid_is_not_uniform():
+    # a nonuniform grid whose spacings are all below 1e-12 s (an absolute uniformity floor
+    # once simulated it with the mean step); closed form 1 − exp(−1e12 t)
+    from lmi_gimc.systems import step_responses
+
+    t = np.array([0.0, 1e-13, 2e-13, 1e-12])
+    y = step_responses([[-1e12]], [[1e12]], [[1.0]], [[0.0]], 0, t)[:, 0, 0]
+    assert np.allclose(y, 1 - np.exp(-1e12 * t), rtol=1e-12, atol=0)
+
+
 def test_step_responses_discrete_and_static():
     from lmi_gimc.systems import step_responses
 
