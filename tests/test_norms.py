@@ -14,6 +14,7 @@ from lmi_gimc import ImproperSystemError, frequency_response, hinf_norm
 # ‖G‖ ∈ [value, value(1 + 2 tol)] with tol = 1e-10, and the polished peak is limited only by
 # rounding of σ̄ evaluations (~1e-13 relative for these conditioning levels).
 CLOSED_FORM_RTOL = 1e-9
+SCALED_SEEDS = (0, 23, 49, 71, 104)  # 23..104: the earlier code was 1e-6..1e-5 low there
 
 
 def second_order(zeta: float, wn: float = 1.0):
@@ -296,3 +297,55 @@ def test_non_normal_realisation_keeps_its_crossings():
     C = np.array([[1.777, -55.81966344075423, -12.79841520323607, 18.046243444048805]])
     value = hinf_norm(ct.ss(A, B, C, np.zeros((1, 2))))
     assert value == pytest.approx(0.251230814078074, rel=1e-8)
+
+
+def _scaled_or_non_normal(rng, k):
+    """Random stable systems of the families that broke the earlier crossing test: B and
+    C scaled by up to 1e±4 independently, in continuous time (k % 3 == 0) and after a
+    Tustin discretisation at 0.01 s (k % 3 == 1), and lightly damped modes (ζ down to
+    1e-4) seen through a badly conditioned similarity (k % 3 == 2)."""
+    n, p, m = (int(v) for v in rng.integers(1, [12, 3, 3], endpoint=True))
+    if k % 3 < 2:
+        A = rng.standard_normal((n, n))
+        A -= (max(np.linalg.eigvals(A).real) + 0.3) * np.eye(n)
+        B = rng.standard_normal((n, m)) * 10 ** rng.uniform(-4, 4)
+        C = rng.standard_normal((p, n)) * 10 ** rng.uniform(-4, 4)
+    else:
+        Ad = np.zeros((n, n))
+        i = 0
+        while i < n:
+            w, z = 10 ** rng.uniform(-2, 3), 10 ** rng.uniform(-4, -1)
+            if i + 1 < n:
+                Ad[i:i + 2, i:i + 2] = [[-z * w, w], [-w, -z * w]]
+                i += 2
+            else:
+                Ad[i, i] = -w
+                i += 1
+        T = rng.standard_normal((n, n)) * 10 ** rng.uniform(0, 2, size=(1, n))
+        A = T @ Ad @ np.linalg.inv(T)
+        B, C = rng.standard_normal((n, m)), rng.standard_normal((p, n))
+    D = rng.standard_normal((p, m)) * rng.choice([0.0, 0.1, 1.0])
+    s = ct.ss(A, B, C, D)
+    if k % 3 == 1:
+        s = ct.c2d(s, 0.01, method="tustin")
+    return s
+
+
+@pytest.mark.parametrize("seed", SCALED_SEEDS)
+def test_never_below_grid_badly_scaled_and_non_normal(seed):
+    # Never below a 40001-point grid (1e-8: σ̄ rounding on realisations of cond ≤ 1e12).
+    # The seeds include systems on which the earlier code (no rescaling of the pencil,
+    # crossing threshold 1e-4) was 1e-6..1e-4 low.
+    rng = np.random.default_rng(seed)
+    checked = 0
+    for k in range(6):
+        s = _scaled_or_non_normal(rng, k)
+        A = np.asarray(s.A)
+        if np.linalg.cond(A) > 1e12:
+            continue
+        wmax = math.pi / s.dt if s.dt else 100 * max(np.abs(np.linalg.eigvals(A)))
+        w = np.concatenate([[0.0], np.logspace(-4, np.log10(wmax * (1 - 1e-9)), 40001)])
+        grid = np.max(np.linalg.svd(frequency_response(s, w), compute_uv=False)[:, 0])
+        assert hinf_norm(s) >= grid * (1 - 1e-8)
+        checked += 1
+    assert checked >= 3
