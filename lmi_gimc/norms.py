@@ -189,7 +189,10 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
         Continuous- or discrete-time, SISO or MIMO. A proper transfer function is
         converted to state space; an improper one raises :class:`ImproperSystemError`.
     tol : float
-        Relative accuracy: the true norm lies in ``[value, value·(1 + 2·tol)]``.
+        Relative accuracy: the true norm lies in ``[value, value·(1 + 2·tol)]``, up to the
+        accuracy of σ̄ evaluations on the realisation given: ~1e-13 on well-conditioned
+        ones, ~1e-10 on GIMC closed loops with cond(A) ~ 1e11 (checked against 50-digit
+        arithmetic), and no better than ``eps·cond(A)`` in general.
     return_frequency : bool
         Also return the peak frequency in rad/s (``inf`` if the peak is the
         high-frequency limit of a continuous system, ``π/dt`` for discrete Nyquist).
