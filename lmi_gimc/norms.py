@@ -311,9 +311,12 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
         hi = grid[min(j, len(grid) - 1)]
         if hi <= lo:
             lo, hi = 0.5 * x0, 2.0 * x0 + 1.0
-        # the whole interval first (a local maximum: the outer loop certifies the result),
-        # then the ulp-level polish around the best point
-        best_w, best_v = _refine(smax, float(x0), float(vals[k]), lo, hi, half=math.inf)
+        # the whole interval first (a local maximum: the outer loop certifies the result;
+        # it stops once flat to 0.1·tol, as the polish does: without that stop it ran
+        # 12 rounds down to 4 ulps on the seed loop's T, ~1 ms), then the polish around
+        # the best point
+        best_w, best_v = _refine(smax, float(x0), float(vals[k]), lo, hi, half=math.inf,
+                                 ftol=0.1 * tol)
         best_w, best_v = _refine(smax, best_w, best_v, lo, hi, ftol=0.1 * tol)
         gamma_lb, w_peak = best_v, best_w
     raise LmiGimcError(  # pragma: no cover - quadratic convergence makes this unreachable
