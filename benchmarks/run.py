@@ -455,6 +455,11 @@ def run_cells(cells: list[dict[str, Any]], timeout: float, import_allowance: flo
 # ---------------------------------------------------------------------------------------
 # formatting helpers
 # ---------------------------------------------------------------------------------------
+def _exact_gamma(res: dict) -> float:
+    """The exact norm a result reached (∞ for an unstable closed loop)."""
+    return res["gamma"] if res["stable"] else math.inf
+
+
 def _median_time(res: dict[str, Any]) -> float | None:
     if not res.get("ok"):
         return None
@@ -612,7 +617,7 @@ def comparison_section(prob_keys, results, problems_gamma) -> tuple[list[str], d
                 continue
             t = _median_time(res)
             ratio = t / t_lmi if t_lmi else None
-            gam = res["gamma"] if res["stable"] else math.inf
+            gam = _exact_gamma(res)
             gap = (gam / ref - 1.0) if ref and math.isfinite(gam) else None
             lines.append(
                 f"| {name} | {_f(t)} | {_runs(res)} | {_f(ratio, '.2f')} | "
@@ -720,7 +725,7 @@ def scaling_section(sizes, results, size_limit) -> tuple[list[str], dict[str, st
             t = _median_time(res)
             fits[m][0].append(n)
             fits[m][1].append(t)
-            gam = res["gamma"] if res["stable"] else math.inf
+            gam = _exact_gamma(res)
             cells.append(f"{_f(t)} [{_runs(res)}], γ {_f(gam, '.4f')}")
         res = results.get(f"scale:lmi:{n}") or {}
         split = "—"
@@ -832,27 +837,22 @@ def summary_section(headline, results, prob_keys, exponents) -> list[str]:
     if "dkpy" in headline:  # the target of the project's issue 3
         rs = headline["dkpy"]
         closer = []
-        for pk in rs:
-            a, b = results.get(f"cmp:{pk}:lmi", {}), results.get(f"cmp:{pk}:dkpy", {})
-            if a.get("ok") and b.get("ok"):
-                ga = a["gamma"] if a["stable"] else math.inf
-                gb = b["gamma"] if b["stable"] else math.inf
-                closer.append(ga < gb)
-        fast = sum(r >= 10.0 for r in rs.values())
-        # both at once, by the default lmi or by the lmi with backoff 1e-3 (the backoff is
-        # the user's trade between the gap and the controller's conditioning)
-        both = []
+        both = []  # ≥ 10× faster and a lower exact γ, by the default lmi or backoff 1e-3
         for pk in rs:
             b = results.get(f"cmp:{pk}:dkpy", {})
             if not b.get("ok"):
                 continue
-            gb = b["gamma"] if b["stable"] else math.inf
-            tb = _median_time(b)
+            gb, tb = _exact_gamma(b), _median_time(b)
+            a = results.get(f"cmp:{pk}:lmi", {})
+            if a.get("ok"):
+                closer.append(_exact_gamma(a) < gb)
+            # (the backoff is the user's trade between the gap and the conditioning)
             met = [m for m in ("lmi", "lmi_b3")
-                   if (a := results.get(f"cmp:{pk}:{m}", {})).get("ok") and a["stable"]
-                   and a["gamma"] < gb and tb >= 10.0 * _median_time(a)]
+                   if (a := results.get(f"cmp:{pk}:{m}", {})).get("ok")
+                   and _exact_gamma(a) < gb and tb >= 10.0 * _median_time(a)]
             both.append(f"{PROBLEMS[pk][0]}: " + (" and ".join(METHODS[m][0] for m in met)
                                                   if met else "neither"))
+        fast = sum(r >= 10.0 for r in rs.values())
         lines.append(f"- target \"≥ 10× faster than dkpy's LMI\": met on {fast} of {len(rs)} "
                      f"problems; \"closer to the optimum\" (exact γ reached by the default lmi "
                      f"below dkpy's): {sum(closer)} of {len(closer)}.")

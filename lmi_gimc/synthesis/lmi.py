@@ -326,7 +326,6 @@ class _AffineSDP:
             M = cp.reshape(F @ self.x + f, (m, m), order="F")
             self.constraints.append((M + M.T) / 2 >> 0)
         self.problem = cp.Problem(cp.Minimize(self.x[nvar - 1]), self.constraints)
-        self.n_solves = 0
         #: solver the canonicalisation (cvxpy's solving chain) was last built for
         self._prepared_for: str | None = None
 
@@ -391,7 +390,6 @@ class _AffineSDP:
             raise SolverError(
                 f"cvxpy/{solver} rejected the problem or its options: {err}",
                 status="solver_error", hint="check solver_options") from err
-        self.n_solves += 1
         return {
             "status": self.problem.status,
             "x": None if self.x.value is None else np.array(self.x.value, dtype=float),
@@ -487,7 +485,6 @@ class _ClarabelSDP:
     def __init__(self, sizes: tuple[int, ...], nvar: int):
         self.sizes = sizes
         self.nvar = nvar
-        self.n_solves = 0
         self._objective = None
 
     def solve(self, data: list[tuple[np.ndarray, np.ndarray]], solver: str,
@@ -545,7 +542,6 @@ class _ClarabelSDP:
         raw = str(sol.status)
         has_x = sol.x is not None and len(sol.x) == self.nvar
         status = clarabel_status(sol, options, has_x)
-        self.n_solves += 1
         ok = status in ("optimal", "optimal_inaccurate") and has_x
         return {
             "status": status,

@@ -768,7 +768,7 @@ def _norm_rows(H0: np.ndarray, Ht: np.ndarray, T: np.ndarray, bound: float | Non
     k = len(ij)
     A = np.zeros((F, k, nz))
     A[:, :, :nth] = -(Mt.reshape(F, nth, n * n)[:, :, ij] * w).transpose(0, 2, 1)
-    eye = np.where(np.eye(n).reshape(n * n)[ij] > 0, 1.0, 0.0)
+    eye = np.eye(n).reshape(n * n)[ij]  # 1 on the diagonal entries of the triangle
     b = M0.reshape(F, n * n)[:, ij] * w
     if bound is None:
         A[:, :, nth] = -eye
