@@ -325,7 +325,9 @@ class _AffineSDP:
                 continue
             M = cp.reshape(F @ self.x + f, (m, m), order="F")
             self.constraints.append((M + M.T) / 2 >> 0)
-        self.problem = cp.Problem(cp.Minimize(self.x[nvar - 1]), self.constraints)
+        #: objective vector (``e_last`` unless a solve passes another one)
+        self.q = cp.Parameter(nvar)
+        self.problem = cp.Problem(cp.Minimize(self.q @ self.x), self.constraints)
         #: solver the canonicalisation (cvxpy's solving chain) was last built for
         self._prepared_for: str | None = None
 
@@ -344,13 +346,15 @@ class _AffineSDP:
         for m, F, f in zip(self.sizes, self.F, self.f, strict=True):
             f.value = np.zeros(_entries(m))
             F.value = np.zeros((_entries(m), self.nvar))
+        self.q.value = _unit_objective(self.nvar)
         self.problem.get_problem_data(solver, enforce_dpp=True, solver_opts=options)
         self._prepared_for = solver
         return time.perf_counter() - t0
 
     def solve(self, data: list[tuple[np.ndarray, np.ndarray]], solver: str,
-              options: dict[str, Any]) -> dict[str, Any]:
-        """Solve with ``data = [(G0 (m, m), Gk (nvar, m, m)), ...]``; return a result dict."""
+              options: dict[str, Any], q: np.ndarray | None = None) -> dict[str, Any]:
+        """Solve with ``data = [(G0 (m, m), Gk (nvar, m, m)), ...]`` and objective ``qᵀx``
+        (default ``x[-1]``); return a result dict (``"duals"``: one matrix per block)."""
         import cvxpy as cp
 
         try:
@@ -367,6 +371,7 @@ class _AffineSDP:
             k = _entries(m)
             f.value = np.asarray(G0, dtype=float).reshape(k, order="F")
             F.value = np.asarray(Gk, dtype=float).reshape(self.nvar, k).T
+        self.q.value = _unit_objective(self.nvar) if q is None else np.asarray(q, dtype=float)
         # clear what the previous solve left (values are set anew by unpack_results, or
         # stay None on failure)
         self.x.value = None
@@ -393,7 +398,7 @@ class _AffineSDP:
         return {
             "status": self.problem.status,
             "x": None if self.x.value is None else np.array(self.x.value, dtype=float),
-            "duals": [c.dual_value for c in self.constraints],
+            "duals": _cvxpy_duals(self.constraints, self.sizes),
             "compile_time": t_prep + (t1 - t0),
             "solve_time": t2 - t1,
             "report": _raw_report(raw),
@@ -488,7 +493,7 @@ class _ClarabelSDP:
         self._objective = None
 
     def solve(self, data: list[tuple[np.ndarray, np.ndarray]], solver: str,
-              options: dict[str, Any]) -> dict[str, Any]:
+              options: dict[str, Any], q: np.ndarray | None = None) -> dict[str, Any]:
         import clarabel
         import scipy.sparse as sp
 
@@ -526,11 +531,10 @@ class _ClarabelSDP:
         else:  # every entry stored, zeros included
             A = sp.csc_matrix((At.ravel(), np.tile(np.arange(rows), ncol),
                                np.arange(0, rows * ncol + 1, rows)), shape=Ad.shape)
-        if self._objective is None:  # minimise x[-1]: no quadratic term
-            q = np.zeros(self.nvar)
-            q[-1] = 1.0
-            self._objective = (sp.csc_matrix((self.nvar, self.nvar)), q)
-        Pq, q = self._objective
+        if self._objective is None:  # no quadratic term
+            self._objective = sp.csc_matrix((self.nvar, self.nvar))
+        Pq = self._objective
+        q = _unit_objective(self.nvar) if q is None else np.asarray(q, dtype=float)
         t1 = time.perf_counter()
         try:
             sol = clarabel.DefaultSolver(Pq, q, A, b, cones, settings).solve()
@@ -546,12 +550,54 @@ class _ClarabelSDP:
         return {
             "status": status,
             "x": np.array(sol.x, dtype=float) if ok else None,
+            "duals": _unpack_duals(sol.z, self.sizes) if ok else None,
             "compile_time": t1 - t0,
             "solve_time": t2 - t1,
             "report": {"iterations": sol.iterations, "primal_objective": sol.obj_val,
                        "dual_objective": sol.obj_val_dual, "primal_residual": sol.r_prim,
                        "dual_residual": sol.r_dual, "solver_status": raw},
         }
+
+
+def _unit_objective(nvar: int) -> np.ndarray:
+    q = np.zeros(nvar)
+    q[-1] = 1.0
+    return q
+
+
+def _cvxpy_duals(constraints, sizes: tuple[int, ...]) -> list[np.ndarray] | None:
+    """Dual values of the constraints of :class:`_AffineSDP` (PSD: symmetric matrices)."""
+    out = []
+    for c, m in zip(constraints, sizes, strict=True):
+        val = c.dual_value
+        if val is None:
+            return None
+        if m < 0:
+            out.append(np.concatenate([np.atleast_1d(v).ravel() for v in val])
+                       if isinstance(val, list) else np.asarray(val, dtype=float).ravel())
+        else:
+            out.append(_sym(np.asarray(val, dtype=float).reshape(m, m)))
+    return out
+
+
+def _unpack_duals(z, sizes: tuple[int, ...]) -> list[np.ndarray] | None:
+    """Clarabel's dual vector as one symmetric matrix per PSD cone (a vector per SOC)."""
+    z = np.asarray(z, dtype=float)
+    out: list[np.ndarray] = []
+    k = 0
+    for m in sizes:
+        if m < 0:
+            out.append(z[k:k - m].copy())
+            k -= m
+            continue
+        t = m * (m + 1) // 2
+        ij, ji, w = _svec_index(m)
+        Z = np.zeros(m * m)
+        Z[ij] = z[k:k + t] / (2 * w)
+        Z[ji] = z[k:k + t] / (2 * w)
+        out.append(Z.reshape(m, m))
+        k += t
+    return out if k == z.size else None
 
 
 _CACHE: OrderedDict[tuple, _AffineSDP | _ClarabelSDP] = OrderedDict()
@@ -873,6 +919,58 @@ def _feedforward(A, B, C, D, discrete: bool) -> bool:
     return _is_stable_matrix(A - B @ np.linalg.solve(D, C), discrete)
 
 
+def _stable_split(A: np.ndarray, discrete: bool) -> np.ndarray:
+    """Orthonormal basis of the invariant subspace of the modes of A that are not clearly
+    stable (ordered real Schur form; the other modes have Re λ < −1e-12·max(1, ‖A‖) or
+    |λ| < 1 − 1e-12)."""
+    scale = max(1.0, float(np.linalg.norm(A, 1)))
+    if discrete:
+        def keep(re, im):
+            return np.hypot(re, im) >= 1 - 1e-12
+    else:
+        def keep(re, im):
+            return re >= -1e-12 * scale
+    _, Z, k = sla.schur(A, output="real", sort=keep)
+    return Z[:, :k].copy()
+
+
+def _partial_feedforward(A, B1, C1, C2, D11, D21, discrete: bool) -> _Reduced | None:
+    """Limit form of the S-LMI when D21 is square and invertible (dually the R-LMI).
+
+    With ``Ã = A − B1 D21⁻¹ C2`` the projected S-LMI is
+    ``[[sym(S Ã) − γ C̄ᵀC̄, C̃ᵀ], [C̃, −γI]] ⪯ 0`` (continuous; ``ÃᵀSÃ − S`` in discrete
+    time), ``C̄ = D21⁻¹C2``, ``C̃ = C1 − D11 D21⁻¹ C2``. On the stable invariant subspace of
+    Ã, S goes to infinity in the limit; what remains is the same LMI on the other modes,
+    ``S_u = Uᵀ S U`` with U an orthonormal basis of their invariant subspace.
+    """
+    n = A.shape[0]
+    if D21.shape[0] != D21.shape[1] or D21.size == 0 or np.linalg.cond(D21) > 1e8:
+        return None
+    Cb = np.linalg.solve(D21, C2)
+    At = A - B1 @ Cb
+    U = _stable_split(At, discrete)
+    k = U.shape[1]
+    if k == n:
+        return None
+    if k == 0:
+        return _Reduced(np.zeros((n, 0)), None, [], 0, infinite=True)
+    nz = C1.shape[0]
+    Au = U.T @ At @ U
+    Cbu = Cb @ U
+    Ctu = (C1 - D11 @ Cb) @ U
+    m = k + nz
+    Psi_c = np.zeros((m, m))
+    Psi_c[k:, :k] = Ctu
+    Psi_c[:k, k:] = Ctu.T
+    Psi_g = np.zeros((m, m))
+    Psi_g[:k, :k] = -Cbu.T @ Cbu
+    Psi_g[k:, k:] = -np.eye(nz)
+    K = np.hstack([Au, np.zeros((k, nz))])
+    N = np.hstack([np.eye(k), np.zeros((k, nz))])
+    terms = [(K, K, 0.5), (N, N, -0.5)] if discrete else [(K, N, 1.0)]
+    return _Reduced(U, _LmiData(Psi_c, Psi_g, terms), [], 0)
+
+
 def _structure(b: PlantBlocks, discrete: bool) -> _Structure:
     n = b.n
     R0, N12 = _lmi_level0(b, discrete, "R")
@@ -889,21 +987,31 @@ def _structure(b: PlantBlocks, discrete: bool) -> _Structure:
         Sr = _Reduced(np.zeros((n, 0)), None, [], Sr.levels, infinite=True)
     elif _feedforward(b.A.T, b.C1.T, b.B2.T, b.D12.T, discrete):
         Rr = _Reduced(np.zeros((n, 0)), None, [], Rr.levels, infinite=True)
+    if not Sr.infinite:
+        red = _partial_feedforward(b.A, b.B1, b.C1, b.C2, b.D11, b.D21, discrete)
+        if red is not None and not red.infinite:
+            Sr = red
+    if not Rr.infinite:
+        red = _partial_feedforward(b.A.T, b.C1.T, b.B1.T, b.B2.T, b.D11.T, b.D12.T, discrete)
+        if red is not None and not red.infinite:
+            Rr = red
     return _Structure(R0, S0, N12, N21, Rr, Sr)
 
 
 # ----------------------------------------------------------------------------------------
 # γ_opt: limit form + rescaling passes
 # ----------------------------------------------------------------------------------------
-def _gamma_pass(st: _Structure, LR: np.ndarray, LS: np.ndarray, eps: float, solver: str,
-                options: dict, use_cache: bool) -> dict[str, Any]:
-    """One solve of the limit-form γ problem with X_u = L X̃ Lᵀ (R and S)."""
+def _gamma_blocks(st: _Structure, LR: np.ndarray, LS: np.ndarray,
+                  eps: float) -> tuple[list[tuple[np.ndarray, np.ndarray]], int]:
+    """Data ``(G0, Gk)`` of the limit-form γ problem in X̃ (``X_u = L X̃ Lᵀ``); nvar.
+
+    Blocks in order: the R-LMI, the S-LMI, the variable-free LMIs, the coupling.
+    """
     rR, rS = st.R.r, st.S.r
     ER, ES = _basis_mats(rR), _basis_mats(rS)
     nr, ns = len(ER), len(ES)
     nvar = nr + ns + 1
     data: list[tuple[np.ndarray, np.ndarray]] = []
-    sizes: list[int] = []
 
     def add(lmi: _LmiData, coeffs: np.ndarray | None, offset: int):
         m = lmi.m
@@ -914,7 +1022,6 @@ def _gamma_pass(st: _Structure, LR: np.ndarray, LS: np.ndarray, eps: float, solv
             G[offset:offset + len(coeffs)] = -coeffs
         G[-1] = -lmi.Psi_g
         data.append((-lmi.Psi_c - _margin(eps, lmi.Psi_c, lmi.Psi_g) * np.eye(m), G))
-        sizes.append(m)
 
     if rR:
         lmi_r = st.R.lmi.congruence(LR)
@@ -924,34 +1031,260 @@ def _gamma_pass(st: _Structure, LR: np.ndarray, LS: np.ndarray, eps: float, solv
         add(lmi_s, lmi_s.coefficients(ES), nr)
     for lmi in st.R.extra + st.S.extra:
         add(lmi, None, 0)
-    # coupling (limit form) [[R_u, U_Rᵀ U_S], [U_Sᵀ U_R, S_u]] ⪰ 0, after the congruence
-    # blkdiag(L_R^{-1}, L_S^{-1}): [[R̃, H], [Hᵀ, S̃]] with H = L_R^{-1} U_Rᵀ U_S L_S^{-ᵀ}
+    # coupling (limit form) [[R_u, U_Rᵀ U_S], [U_Sᵀ U_R, S_u]] ⪰ 0 in R_u = L_R R̃ L_Rᵀ,
+    # S_u = L_S S̃ L_Sᵀ (the congruence blkdiag(L_R, L_S) is applied by the caller's W)
     mC = rR + rS
     if mC:
-        H = np.linalg.solve(LR, st.R.U.T @ st.S.U) if rR else np.zeros((0, rS))
-        H = np.linalg.solve(LS, H.T).T if rS else H[:, :0]
+        H = st.R.U.T @ st.S.U if rR else np.zeros((0, rS))
         Ck = np.zeros((nvar, mC, mC))
-        Ck[:nr, :rR, :rR] = ER
-        Ck[nr:nr + ns, rR:, rR:] = ES
+        Ck[:nr, :rR, :rR] = LR @ ER @ LR.T
+        Ck[nr:nr + ns, rR:, rR:] = LS @ ES @ LS.T
         C0 = np.zeros((mC, mC))
         C0[:rR, rR:] = H
         C0[rR:, :rR] = H.T
         data.append((C0, Ck))
-        sizes.append(mC)
-    if not sizes:
+    return data, nvar
+
+
+def _congruent(data: list[tuple[np.ndarray, np.ndarray]],
+               W: list[np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Each block ``G(x) ⪰ 0`` replaced by the equivalent ``Wᵀ G(x) W ⪰ 0``."""
+    out = []
+    for (G0, Gk), w in zip(data, W, strict=True):
+        if _is_diag(w):
+            d = np.diag(w)
+            dd = d[:, None] * d[None, :]
+            out.append((G0 * dd, Gk * dd[None]))
+        else:
+            out.append((w.T @ G0 @ w, np.matmul(np.matmul(w.T, Gk), w)))
+    return out
+
+
+def _is_diag(M: np.ndarray) -> bool:
+    return not np.any(M - np.diag(np.diag(M)))
+
+
+def _equilibrate(st: _Structure, iters: int = 8) -> tuple[np.ndarray, np.ndarray,
+                                                          list[np.ndarray]]:
+    """Diagonal scalings that equilibrate the data of the γ problem (first pass).
+
+    ``L_R = diag(ℓ_R)``, ``L_S = diag(ℓ_S)`` (the coefficient of ``X̃_ab`` scales by
+    ``ℓ_a ℓ_b``) and block congruences ``W_i = diag(w_i)`` (entry ``(p, q)`` scales by
+    ``w_p w_q``), by symmetric Ruiz iterations on the entry magnitudes: every row of every
+    block and every variable index then has its largest entry near 1. Returns
+    ``(L_R, L_S, W)``.
+    """
+    rR, rS = st.R.r, st.S.r
+    data, nvar = _gamma_blocks(st, np.eye(rR), np.eye(rS), 0.0)
+    pairs = [_basis_pairs(rR), _basis_pairs(rS) + rR]
+    ia = np.concatenate([p[:, 0] for p in pairs] + [np.zeros(1, dtype=int)])
+    ib = np.concatenate([p[:, 1] for p in pairs] + [np.zeros(1, dtype=int)])
+    mags = [(np.abs(G0), np.abs(Gk)) for G0, Gk in data]
+    lg = np.zeros(rR + rS)        # log2 of ℓ (R indices first, then S)
+    wl = [np.zeros(G0.shape[0]) for G0, _ in data]
+    with np.errstate(divide="ignore"):
+        logs = [(np.log2(A0), np.log2(Ak)) for A0, Ak in mags]
+    for _ in range(iters):
+        sk = lg[ia] + lg[ib]
+        sk[-1] = 0.0              # γ is not scaled
+        colmax = np.full(rR + rS, -np.inf)
+        for (_, Lk), w in zip(logs, wl, strict=True):
+            ww = w[:, None] + w[None, :]
+            kmax = (Lk[:-1] + ww[None]).max(axis=(1, 2)) + sk[:-1]
+            np.maximum.at(colmax, ia[:-1], kmax)
+            np.maximum.at(colmax, ib[:-1], kmax)
+        ok = np.isfinite(colmax)
+        lg[ok] -= 0.5 * colmax[ok]
+        sk = lg[ia] + lg[ib]
+        sk[-1] = 0.0
+        for (L0, Lk), w in zip(logs, wl, strict=True):
+            ww = w[:, None] + w[None, :]
+            rows = np.maximum((L0 + ww).max(axis=1),
+                              (Lk + ww[None] + sk[:, None, None]).max(axis=(0, 2)))
+            ok = np.isfinite(rows)
+            w[ok] -= 0.5 * rows[ok]
+    lR, lS = np.exp2(np.round(lg[:rR])), np.exp2(np.round(lg[rR:]))
+    W = [np.diag(np.exp2(np.round(w))) for w in wl]
+    return np.diag(lR), np.diag(lS), W
+
+
+def _gamma_pass(st: _Structure, LR: np.ndarray, LS: np.ndarray, W: list[np.ndarray],
+                eps: float, solver: str, options: dict, use_cache: bool, *,
+                margin: float | list[np.ndarray] = 0.0,
+                weights: np.ndarray | None = None) -> dict[str, Any]:
+    """One solve of the limit-form γ problem with X_u = L X̃ Lᵀ (R and S) and the block
+    congruences W; the result holds the blocks' slacks ``Wᵀ G(x) W`` (``"slacks"``), the
+    data solved (``"data"``) and the duals.
+
+    ``margin``: every block ``Wᵀ G(x) W ⪰ margin·I`` (or ``⪰ margin[i]``) instead of
+    ``⪰ 0``. ``weights``: the
+    objective is ``γ − Σ_i weights_i tr(Wᵀ G_i(x) W)`` instead of γ (see
+    :func:`_certified_bounds`).
+    """
+    raw, nvar = _gamma_blocks(st, LR, LS, eps)
+    if not raw:
         raise SolverError("the limit-form γ problem has no constraint (both R and S go to "
                           "infinity): γ_opt = 0", status="degenerate",
                           hint="check the plant: z can be cancelled exactly")
-    sdp, cached = _get_sdp(tuple(sizes), nvar, use_cache, solver)
-    res = sdp.solve(data, solver, options)
+    data = _congruent(raw, W)
+    sizes = tuple(G0.shape[0] for G0, _ in data)
+    q = None
+    if weights is not None:
+        q = _unit_objective(nvar) - sum(
+            wt * np.trace(Gk, axis1=1, axis2=2) for wt, (_, Gk) in zip(weights, data,
+                                                                        strict=True))
+    if margin is None or isinstance(margin, float | int) and not margin:
+        solved = data
+    elif isinstance(margin, float | int):
+        solved = [(G0 - margin * np.eye(G0.shape[0]), Gk) for G0, Gk in data]
+    else:
+        solved = [(G0 - M, Gk) for (G0, Gk), M in zip(data, margin, strict=True)]
+    sdp, cached = _get_sdp(sizes, nvar, use_cache, solver)
+    res = sdp.solve(solved, solver, options, q)
     res["cached"] = cached
-    res["sizes"] = tuple(sizes)
+    res["sizes"] = sizes
+    res["data"] = data
     if res["x"] is not None:
         x = res["x"]
+        nr = st.R.r * (st.R.r + 1) // 2
+        ns = st.S.r * (st.S.r + 1) // 2
+        ER, ES = _basis_mats(st.R.r), _basis_mats(st.S.r)
         res.update(gamma=float(x[-1]),
                    Rt=np.einsum("k,kij->ij", x[:nr], ER) if nr else np.zeros((0, 0)),
-                   St=np.einsum("k,kij->ij", x[nr:nr + ns], ES) if ns else np.zeros((0, 0)))
+                   St=np.einsum("k,kij->ij", x[nr:nr + ns], ES) if ns else np.zeros((0, 0)),
+                   slacks=[G0 + np.einsum("k,kij->ij", x, Gk) for G0, Gk in data])
     return res
+
+
+def _psd_margin(M: np.ndarray, scale: float) -> float:
+    """``λ_min(M)`` over the rounding allowance ``8·m·ε_mach·scale`` (``scale``: a bound on
+    the Frobenius norm of the terms M was summed from); > 1 certifies ``M ≻ 0``."""
+    if M.size == 0:
+        return math.inf
+    lam = float(np.linalg.eigvalsh(_sym(M))[0])
+    tol = 8.0 * M.shape[0] * np.finfo(float).eps * max(scale, np.finfo(float).tiny)
+    return lam / tol
+
+
+def _slack_margin(data, x: np.ndarray) -> float:
+    """Smallest :func:`_psd_margin` of the blocks ``G0 + Σ x_k G_k``."""
+    out = math.inf
+    for G0, Gk in data:
+        S = G0 + np.einsum("k,kij->ij", x, Gk)
+        scale = np.linalg.norm(G0) + float(np.abs(x) @ np.linalg.norm(Gk, axis=(1, 2)))
+        out = min(out, _psd_margin(S, scale))
+    return out
+
+
+def _original_x(st: _Structure, LR, LS, res: dict[str, Any], LR0, LS0) -> np.ndarray:
+    """The decision vector of a pass in the variables of the base coordinates
+    ``R_u = L_R0 R̂ L_R0ᵀ`` (diagonal L_R0, L_S0)."""
+    Ru = LR @ res["Rt"] @ LR.T
+    Su = LS @ res["St"] @ LS.T
+    r0, s0 = np.diag(LR0), np.diag(LS0)
+    Ru = Ru / np.outer(r0, r0)
+    Su = Su / np.outer(s0, s0)
+    pr, ps = _basis_pairs(st.R.r), _basis_pairs(st.S.r)
+    return np.concatenate([Ru[pr[:, 0], pr[:, 1]], Su[ps[:, 0], ps[:, 1]],
+                           [res["gamma"]]])
+
+
+def _rounding_allowance(data, x: np.ndarray) -> list[float]:
+    """Per block, the rounding allowance of :func:`_psd_margin` for ``G0 + Σ x_k G_k``."""
+    out = []
+    for G0, Gk in data:
+        scale = np.linalg.norm(G0) + float(np.abs(x) @ np.linalg.norm(Gk, axis=(1, 2)))
+        out.append(8.0 * G0.shape[0] * np.finfo(float).eps * scale)
+    return out
+
+
+def _upper_bound(st: _Structure, LR, LS, W, last: dict[str, Any], base, *, eps: float,
+                 solver: str, options: dict,
+                 use_cache: bool) -> tuple[float | None, dict[str, Any]]:
+    """A certified upper bound on the infimum: γ of a point whose blocks, evaluated on the
+    data in the original variables (not on the congruent data solved), are positive
+    definite beyond the rounding allowance (:func:`_slack_margin` > 1).
+
+    The point solves the γ problem with each original block ``⪰ τ_i I`` (in the solved
+    coordinates ``τ_i W_iᵀ W_i``), ``τ_i`` four rounding allowances at the last pass's
+    solution; raised 30× (twice) when the check fails."""
+    LR0, LS0, W0 = base
+    data0, _ = _gamma_blocks(st, LR0, LS0, 0.0)
+    data0 = _congruent(data0, W0)
+    T = [np.linalg.solve(w0, w) for w0, w in zip(W0, W, strict=True)]
+    tau = [4.0 * a for a in _rounding_allowance(
+        data0, _original_x(st, *last["coords"][:2], last, LR0, LS0))]
+    log: dict[str, Any] = {"tries": []}
+    for _ in range(3):
+        marg = [t * (u.T @ u) for t, u in zip(tau, T, strict=True)]
+        res = _gamma_pass(st, LR, LS, W, eps, solver, options, use_cache, margin=marg)
+        lam = (_slack_margin(data0, _original_x(st, LR, LS, res, LR0, LS0))
+               if res["x"] is not None else -math.inf)
+        log["tries"].append({"tau": max(tau), "status": res["status"], "psd_margin": lam,
+                             "gamma": res.get("gamma")})
+        if res["x"] is not None and lam > 1.0:
+            return float(res["gamma"]), log
+        tau = [30.0 * t for t in tau]
+    return None, log
+
+
+def _repaired_dual(data, Z: list[np.ndarray], nvar: int) -> tuple[float, float, float]:
+    """Weak-duality lower bound from approximate duals ``Z`` of ``min γ s.t. G_i(x) ⪰ 0``.
+
+    ``Z_i = F_i F_iᵀ`` is moved to ``F_i (I + D_i) F_iᵀ`` with the least-squares ``D``
+    (in the span of ``F_iᵀ G_ik F_i``) that satisfies the dual equality constraints
+    ``Σ_i ⟨G_ik, ·⟩ = c_k`` (``c = e_γ``) exactly; the moved duals are positive
+    semidefinite whenever ``λ_min(I + D) ≥ 0``, and then ``−Σ ⟨G_i0, ·⟩`` bounds the
+    infimum from below up to ``Σ_k x_k r_k`` at the optimum x, r the residual left of the
+    dual constraints (rounding). Returns ``(bound, min_i λ_min(I + D_i), r)``.
+    """
+    c = _unit_objective(nvar)
+    Fs, Hs = [], []
+    r = c.copy()
+    for (_, Gk), z in zip(data, Z, strict=True):
+        w, V = np.linalg.eigh(_sym(z))
+        F = V * np.sqrt(np.maximum(w, 0.0))
+        H = np.matmul(np.matmul(F.T, Gk), F).reshape(nvar, -1)
+        r -= H @ np.eye(F.shape[0]).ravel()      # ⟨G_ik, Z_i⟩ = tr(Fᵀ G_ik F)
+        Fs.append(F)
+        Hs.append(H)
+    M = sum(H @ H.T for H in Hs)
+    y = np.linalg.lstsq(M, r, rcond=None)[0]
+    for _ in range(2):  # iterative refinement of the least-squares solution
+        y += np.linalg.lstsq(M, r - M @ y, rcond=None)[0]
+    lam, bound, left = math.inf, 0.0, c.copy()
+    for (G0, Gk), F, H in zip(data, Fs, Hs, strict=True):
+        m = F.shape[0]
+        D = (y @ H).reshape(m, m)
+        lam = min(lam, float(np.linalg.eigvalsh(_sym(D))[0]) + 1.0)
+        Zr = F @ (np.eye(m) + D) @ F.T
+        bound -= float(np.sum(G0 * Zr))
+        left -= Gk.reshape(nvar, -1) @ Zr.ravel()
+    return bound, lam, left
+
+
+def _lower_bound(st: _Structure, res: dict[str, Any],
+                 base) -> tuple[float | None, dict[str, Any]]:
+    """A certified lower bound on the infimum from the duals of a solved pass
+    (:func:`_repaired_dual`, on the data in the original variables: the duals map back as
+    ``W Z Wᵀ``), or None when the moved duals are not positive semidefinite or the dual
+    constraints cannot be met."""
+    if res.get("x") is None or res.get("duals") is None:
+        return None, {"reason": "no duals"}
+    _, _, W = res["coords"]
+    LR0, LS0, W0 = base
+    data0, nvar = _gamma_blocks(st, LR0, LS0, 0.0)
+    data0 = _congruent(data0, W0)
+    T = [np.linalg.solve(w0, w) for w0, w in zip(W0, W, strict=True)]
+    Z0 = [t @ z @ t.T for t, z in zip(T, res["duals"], strict=True)]
+    bound, lam, left = _repaired_dual(data0, Z0, nvar)
+    # the residual left enters as Σ x_k r_k: bounded with ten times the pass's solution
+    x = _original_x(st, *res["coords"][:2], res, LR0, LS0)
+    slack = 10.0 * float(np.abs(left) @ np.maximum(np.abs(x), 1.0))
+    log = {"bound": bound - slack, "min_eig": lam, "residual_term": slack}
+    if lam > 1e-3:
+        return bound - slack, log
+    return None, log
 
 
 def _status_error(res: dict, what: str, solver: str) -> SolverError:
@@ -992,54 +1325,89 @@ def _acceptable(res: dict[str, Any]) -> bool:
     return _gap(res) <= 1e-5 * max(1.0, abs(res["gamma"])) and resid <= 1e-6
 
 
-def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_cache: bool,
-               max_passes: int, pass_rtol: float, expand_floor_rel: float) -> dict[str, Any]:
-    """γ_opt by the limit form and rescaling passes (see the module docstring).
+def _solve_pass(st: _Structure, coords, eps: float, solver: str, options: dict,
+                use_cache: bool) -> dict[str, Any]:
+    """One γ pass in ``coords = (L_R, L_S, W)``; a pass that Clarabel does not finish is
+    retried with its own equilibration toggled, a larger static regularisation, then a
+    shorter step (each rescued passes of population problems, see docs/lmi.md)."""
+    res = _gamma_pass(st, *coords, eps, solver, options, use_cache)
+    if res["x"] is None and solver == DIRECT_CLARABEL:
+        for extra in ({"equilibrate_enable": not options.get("equilibrate_enable", True)},
+                      {"static_regularization_constant": 1e-6},
+                      {"max_step_fraction": 0.95}):
+            again = _gamma_pass(st, *coords, eps, solver, {**options, **extra}, use_cache)
+            if again["x"] is not None:
+                again["retry_options"] = extra
+                return {**again, "coords": coords}
+    return {**res, "coords": coords}
 
-    The value is the lowest γ among the acceptable passes: "optimal" ones, and
-    "optimal_inaccurate" ones (small gap and residuals, see :func:`_acceptable`) that a
-    neighbouring acceptable pass confirms to ``max(10·pass_rtol, 1e-5)``. Preferring
-    "optimal" passes alone kept an early pass 4.5e-6 above the Riccati optimum on SP 3.8
-    while later, mutually confirming "AlmostSolved" passes were within 4e-7 of it; taking
-    unconfirmed ones let a lone AlmostSolved pass undercut the infimum by 4.5 % (Tustin-
-    discretised singular seed).
-    """
-    LR = np.eye(st.R.r)
-    LS = np.eye(st.S.r)
+
+def _rescaled(res: dict[str, Any], congruence: bool, floor: float):
+    """Coordinates of the next pass: the solution's expanding directions at 1, in the
+    variables and (``congruence``) in each block's slack."""
+    LR, LS, W = res["coords"]
+    if congruence:
+        W = [w @ np.linalg.inv(_expand_factor(sl, floor))
+             for w, sl in zip(W, res["slacks"], strict=True)]
+    if LR.size:
+        LR = LR @ _expand_factor(res["Rt"], floor)
+    if LS.size:
+        LS = LS @ _expand_factor(res["St"], floor)
+    return LR, LS, W
+
+
+def _pass_record(res: dict[str, Any]) -> dict[str, Any]:
+    return {"gamma": res.get("gamma"), "status": res["status"],
+            "compile_time": res["compile_time"], "solve_time": res["solve_time"],
+            "cached": res["cached"], **{f"solver_{k}": v for k, v in res["report"].items()}}
+
+
+def _run_passes(st: _Structure, base, *, congruence: bool, max_passes: int,
+                pass_rtol: float, **kw) -> dict[str, Any]:
+    """Rescaling passes from the base coordinates until γ changes by ≤ ``pass_rtol``
+    relative, or lies that close above the certified lower bound of a pass
+    (:func:`_lower_bound`), or a pass fails. A pass below the certified lower bound
+    (its solution is not feasible) ends the run and is not used."""
     passes: list[dict[str, Any]] = []
     solved: list[dict[str, Any]] = []
-    res: dict[str, Any] = {}
+    lower, res, coords = None, {}, base
     for _ in range(max_passes):
         try:
-            res = _gamma_pass(st, LR, LS, eps, solver, options, use_cache)
+            res = _solve_pass(st, coords, **kw)
         except SolverError as err:
             if not solved:
                 raise
             passes.append({"status": err.status, "note": f"solver failed ({err}): stopped"})
             break
-        passes.append({
-            "gamma": res.get("gamma"), "status": res["status"],
-            "compile_time": res["compile_time"], "solve_time": res["solve_time"],
-            "cached": res["cached"], **{f"solver_{k}": v for k, v in res["report"].items()},
-        })
+        passes.append(_pass_record(res))
         if res["x"] is None or res["status"] not in _SOLVED:
             passes[-1]["note"] = "no solution: stopped"
             break
+        bound, _ = _lower_bound(st, res, base)
+        passes[-1]["lower_bound"] = bound
+        gam = res["gamma"]
+        if lower is not None and gam < lower - 1e-9 * abs(lower):
+            passes[-1]["note"] = "below the certified lower bound: stopped"
+            break
+        if bound is not None:
+            lower = bound if lower is None else max(lower, bound)
         res["index"] = len(passes) - 1
         solved.append(res)
-        if len(solved) > 1:
-            change = solved[-2]["gamma"] - res["gamma"]
-            if change <= pass_rtol * abs(res["gamma"]):
-                passes[-1]["note"] = "converged" if change >= 0 else "no improvement"
-                break
-        # rescale: the next pass starts with the solution's expanding directions at 1
-        if st.R.r:
-            LR = LR @ _expand_factor(res["Rt"], expand_floor_rel)
-        if st.S.r:
-            LS = LS @ _expand_factor(res["St"], expand_floor_rel)
-    # an "optimal_inaccurate" pass counts only when a neighbouring acceptable pass confirms
-    # it (γ within confirm_rtol): a lone AlmostSolved pass once undercut the true infimum by
-    # 4.5 % on the Tustin-discretised singular seed (0.6277 against 0.6573)
+        tol = pass_rtol * abs(gam)
+        if len(solved) > 1 and solved[-2]["gamma"] - gam <= tol or (
+                lower is not None and gam - lower <= tol):
+            passes[-1]["note"] = "converged"
+            break
+        coords = _rescaled(res, congruence, 1e-2)
+    return {"passes": passes, "solved": solved, "lower": lower, "last": res}
+
+
+def _select(solved: list[dict[str, Any]], pass_rtol: float) -> tuple[dict[str, Any], float]:
+    """The pass whose γ is reported, and the accuracy the passes suggest when no bound is
+    certified: the lowest acceptable pass (:func:`_acceptable`; an "optimal_inaccurate"
+    one only when a neighbouring acceptable pass confirms it to ``max(10·pass_rtol,
+    1e-5)``), with ``max(|primal − dual|, change to its neighbours, distance down to the
+    lowest unconfirmed acceptable pass, max(pass_rtol, 1e-6)·γ)``."""
     confirm_rtol = max(10.0 * pass_rtol, 1e-5)
 
     def confirmed(j: int) -> bool:
@@ -1051,31 +1419,85 @@ def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_ca
                    for k in (j - 1, j + 1) if 0 <= k < len(solved))
 
     pool = [r for j, r in enumerate(solved) if _acceptable(r) and confirmed(j)]
-    if not pool:  # nothing confirmed: the acceptable passes as they are
+    if not pool:
         pool = [r for r in solved if r["status"] == "optimal"] or [
             r for r in solved if _acceptable(r)]
     if not pool:
-        raise _status_error(res if not solved else solved[-1], "gamma_opt LMI", solver)
+        return {}, math.inf
     best = min(pool, key=lambda r: r["gamma"])
     i = next(j for j, r in enumerate(solved) if r is best)
-    neighbours = [solved[j]["gamma"] for j in (i - 1, i + 1) if 0 <= j < len(solved)]
-    change = max([abs(best["gamma"] - gn) for gn in neighbours] + [0.0])
-    gap = _gap(best)
-    gamma = best["gamma"]
-    # floor 1e-6 relative: the agreement measured against independent references is
-    # 2e-8..1.5e-7 when the passes end "optimal" (more when they end "optimal_inaccurate",
-    # which the gap term then covers)
-    # acceptable passes below the selected one that no neighbour confirmed: evidence that
-    # the infimum may lie lower (the passes were still descending when they stopped), so
-    # the stated accuracy reaches down to the lowest of them. On the Tustin-discretised
-    # singular seed the selected pass is 0.66016, unconfirmed ones 0.65799 and 0.62768,
-    # and the infimum 0.657274: the neighbour change alone (0.0022) did not cover it
-    below = [r["gamma"] for r in solved if _acceptable(r) and r["gamma"] < gamma]
-    spread = gamma - min(below) if below else 0.0
-    accuracy = max(gap, change, spread, max(pass_rtol, 1e-6) * abs(gamma))
+    change = max([abs(best["gamma"] - solved[j]["gamma"]) for j in (i - 1, i + 1)
+                  if 0 <= j < len(solved)] + [0.0])
+    below = [r["gamma"] for r in solved if _acceptable(r) and r["gamma"] < best["gamma"]]
+    spread = best["gamma"] - min(below) if below else 0.0
+    acc = max(_gap(best), change, spread, max(pass_rtol, 1e-6) * abs(best["gamma"]))
+    return best, acc
+
+
+def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_cache: bool,
+               max_passes: int, pass_rtol: float) -> dict[str, Any]:
+    """γ_opt by the limit form and rescaling passes, bracketed by certified bounds (see
+    the module docstring and docs/lmi.md).
+
+    Passes start from equilibrated coordinates (:func:`_equilibrate`) and rescale the
+    variables and the blocks' slacks; when the certified bounds are not within 1e-5
+    relative, a second run rescales the variables only. Each run's candidate is its last
+    acceptable pass (:func:`_acceptable`), whose coordinates also give the upper bound;
+    γ_opt is the candidate whose γ, clipped into ``[lower, upper]``, is nearest the
+    middle of that interval, and the accuracy its distance to the farther bound (at least
+    ``max(pass_rtol, 1e-6)·γ``). Without both bounds the passes' own estimate
+    (:func:`_select`) is used, widened to any bound there is."""
+    base = _equilibrate(st)
+    kw = dict(eps=eps, solver=solver, options=options, use_cache=use_cache)
+    runs, lower, upper, ulogs = [], None, None, []
+    for congruence in (True, False):
+        run = _run_passes(st, base, congruence=congruence, max_passes=max_passes,
+                          pass_rtol=pass_rtol, **kw)
+        runs.append(run)
+        if run["lower"] is not None:
+            lower = run["lower"] if lower is None else max(lower, run["lower"])
+        run["candidate"] = next((r for r in reversed(run["solved"]) if _acceptable(r)), None)
+        run["upper"] = None
+        if run["candidate"] is not None:
+            u, ulog = _upper_bound(st, *run["candidate"]["coords"], run["candidate"], base,
+                                   **kw)
+            ulogs.append(ulog)
+            run["upper"] = u
+            if u is not None:
+                upper = u if upper is None else min(upper, u)
+        if lower is not None and upper is not None and upper - lower <= 1e-5 * abs(upper):
+            break
+    solved = [r for run in runs for r in run["solved"]]
+    certified = lower is not None and upper is not None and lower <= upper * (1 + 1e-12)
+    floor = max(pass_rtol, 1e-6)
+    cands = [run for run in runs if run["candidate"] is not None]
+    if certified and cands:
+        # the candidate of the run whose own bracket is narrowest
+        best = min(cands, key=lambda run: (run["upper"] if run["upper"] is not None
+                                           else math.inf) - (run["lower"] if run["lower"]
+                                                             is not None else -math.inf)
+                   )["candidate"]
+        gamma = min(max(best["gamma"], lower), upper)
+        acc = max(upper - gamma, gamma - lower, floor * abs(gamma))
+    else:
+        best, acc = _select(solved, pass_rtol)
+        if not best:
+            last = runs[0]["last"] or {"status": "solver_error", "report": {}}
+            raise _status_error(last, "gamma_opt LMI", solver)
+        gamma = best["gamma"] if lower is None else max(best["gamma"], lower)
+        if lower is not None:
+            acc = max(acc, gamma - lower)
+        if upper is not None:
+            acc = max(acc, upper - gamma)
+    passes = []
+    for run in runs:
+        for r in run["solved"]:
+            r["index"] += len(passes)
+        passes += run["passes"]
     passes[best["index"]]["note"] = (passes[best["index"]].get("note", "") + " selected").strip()
-    return {"gamma": gamma, "accuracy": accuracy, "passes": passes, "gap": gap,
-            "last_change": change, "status": best["status"]}
+    return {"gamma": gamma, "accuracy": acc, "passes": passes, "gap": _gap(best),
+            "status": best["status"], "certified": certified, "runs": len(runs),
+            "bounds": {"lower": lower, "upper": upper, "upper_log": ulogs}}
 
 
 # ----------------------------------------------------------------------------------------
@@ -1584,7 +2006,10 @@ class LmiSynthesizer:
         if not (np.all(np.isfinite(P.A)) and np.all(np.isfinite(P.B))
                 and np.all(np.isfinite(P.C)) and np.all(np.isfinite(P.D))):
             raise SystemError_("plant matrices contain NaN or inf")
-        failed = [a for a in check_assumptions(P, nmeas, ncon, only_needed_by_all=True)
+        # discrete time: modes within 1e-12 of the unit circle count as on it (the default
+        # 1e-9 refuses ZOH/Tustin plants whose slow weight poles lie at z = 1 − 4e-10)
+        failed = [a for a in check_assumptions(P, nmeas, ncon, only_needed_by_all=True,
+                                               rtol=1e-12 if discrete else 1e-9)
                   if not a.holds]
         if failed:
             raise AssumptionError(
@@ -1602,8 +2027,7 @@ class LmiSynthesizer:
         # 1e-9·‖data‖ moves γ_opt by 1e-3 relative on the Tustin-discretised seed problem
         # (the critical eigenvalue direction has tiny coefficients); strictness is needed
         # only for the controller, whose LMIs have their own margins and slack
-        g_kw = dict(eps=0.0, max_passes=self.max_passes, pass_rtol=self.pass_rtol,
-                    expand_floor_rel=1e-2)
+        g_kw = dict(eps=0.0, max_passes=self.max_passes, pass_rtol=self.pass_rtol)
         retry: dict[str, Any] | None = None
         try:
             g = _gamma_opt(st, **g_kw, **common)
@@ -1847,7 +2271,8 @@ class LmiSynthesizer:
             "canonicalisation_cached": all(bool(s.get("cached")) for s in stages),
             "gamma_passes": g["passes"],
             "gamma_gap": g["gap"],
-            "gamma_last_change": g["last_change"],
+            "gamma_certified": g["certified"],
+            "gamma_bounds": g.get("bounds"),
             "accuracy_method": "max(|primal - dual| of the selected pass, change of gamma to "
                                "the neighbouring rescaling passes, distance down to the "
                                "lowest unconfirmed acceptable pass, max(pass_rtol, 1e-6) * "
@@ -1883,12 +2308,32 @@ class LmiSynthesizer:
         else:
             info["cond_R"] = best["cond_R"]
             certificate["R"] = best["R"]
+        gamma_opt, accuracy = _bracketed(g, best["verification"]["gamma"])
+        info["gamma_bound_delivered"] = best["verification"]["gamma"]
         design = Design.from_controller(
-            "lmi", P, nmeas, ncon, K, gamma_opt=gamma_opt, gamma_opt_accuracy=g["accuracy"],
+            "lmi", P, nmeas, ncon, K, gamma_opt=gamma_opt, gamma_opt_accuracy=accuracy,
             gamma_target=reached, info=info, certificate=certificate,
             verification=best["verification"])
         design.info["fastest_controller_pole"] = design.fastest_controller_pole
         return design
+
+
+def _bracketed(g: dict[str, Any], delivered: float) -> tuple[float, float]:
+    """γ_opt and its accuracy once a controller is verified: its exact norm bounds the
+    infimum from above, so γ_opt is at most that and, where the γ stage certified no upper
+    bound of its own, the accuracy reaches up to it."""
+    gamma, acc = g["gamma"], g["accuracy"]
+    lower, upper = g["bounds"]["lower"], g["bounds"]["upper"]
+    if not math.isfinite(delivered):
+        return gamma, acc
+    upper = delivered if upper is None else min(upper, delivered)
+    gamma = min(gamma, upper)
+    if lower is not None:
+        gamma = max(gamma, lower)
+        acc = max(acc, gamma - lower)
+    if not g["certified"]:
+        acc = max(acc, upper - gamma)
+    return gamma, acc
 
 
 def _freeze(options: dict[str, Any] | None):
