@@ -162,6 +162,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..assumptions import check_assumptions
+from ..bilinear import bilinear_to_continuous, bilinear_to_discrete, tustin_alpha
 from ..errors import (
     AssumptionError,
     InfeasibleError,
@@ -1950,7 +1951,8 @@ class LmiSynthesizer:
                  gamma: float | None = None, scale: bool = True,
                  reduced_order_tol: float = 1e-6, eps: float | None = None,
                  coupling_margin: float = 0.0, max_passes: int = 8,
-                 pass_rtol: float = 1e-6, use_cache: bool = True, interface: str = "direct"):
+                 pass_rtol: float = 1e-6, use_cache: bool = True, interface: str = "direct",
+                 discrete_route: str = "bilinear"):
         if dt_kind not in ("continuous", "discrete"):
             raise SystemError_(f"dt_kind must be 'continuous' or 'discrete', got {dt_kind!r}")
         self.dims = (int(n), int(nw), int(nu), int(nz), int(ny))
@@ -1979,6 +1981,16 @@ class LmiSynthesizer:
         self.max_passes = int(max_passes)
         self.pass_rtol = float(pass_rtol)
         self.use_cache = bool(use_cache)
+        if discrete_route not in ("bilinear", "direct"):
+            raise LmiGimcError(f"discrete_route must be 'bilinear' or 'direct', got "
+                               f"{discrete_route!r}")
+        self.discrete_route = discrete_route
+        #: the options again, for the continuous synthesizer of the bilinear route
+        self._kwargs = dict(solver=solver, solver_options=solver_options, backoff=backoff,
+                            gamma=gamma, scale=scale, reduced_order_tol=reduced_order_tol,
+                            eps=eps, coupling_margin=coupling_margin,
+                            max_passes=max_passes, pass_rtol=pass_rtol,
+                            use_cache=use_cache, interface=interface)
 
     @classmethod
     def for_plant(cls, P, nmeas: int, ncon: int, **options) -> LmiSynthesizer:
@@ -2015,6 +2027,42 @@ class LmiSynthesizer:
             raise AssumptionError(
                 "no controller can stabilise this plant: "
                 + "; ".join(str(a) for a in failed), failed)
+        if discrete and self.discrete_route == "bilinear":
+            design = self._solve_bilinear(P, nmeas, ncon)
+            if design is not None:
+                return design
+        return self._solve_direct(P, b0, nmeas, ncon, discrete)
+
+    def _solve_bilinear(self, P, nmeas: int, ncon: int) -> Design | None:
+        """A discrete ``P`` through its Tustin continuous equivalent (:mod:`lmi_gimc.bilinear`,
+        ``α = 2/dt``: the same closed-loop H∞ norms, so the same γ_opt); the continuous
+        controller is mapped back and verified on ``P``. None when a map or the continuous
+        design fails, or the mapped controller does not verify (the discrete LMIs are
+        used then); an explicit ``gamma`` below the optimum raises as usual."""
+        alpha = tustin_alpha(P.dt)
+        try:
+            Pc = bilinear_to_continuous(P, alpha)
+            dc = LmiSynthesizer.for_plant(Pc, nmeas, ncon, **self._kwargs).solve(
+                Pc, nmeas, ncon)
+            Kd = bilinear_to_discrete(dc.controller, P.dt, alpha)
+        except InfeasibleError:
+            raise
+        except (SolverError, SystemError_, AssumptionError, np.linalg.LinAlgError):
+            return None
+        info = {**dc.info, "discrete_route": "bilinear", "tustin_alpha": alpha}
+        design = Design.from_controller(
+            "lmi", P, nmeas, ncon, Kd, gamma_opt=dc.gamma_opt,
+            gamma_opt_accuracy=dc.gamma_opt_accuracy, gamma_target=dc.gamma_target,
+            info=info, certificate=dc.certificate)
+        if not design.verified:
+            return None
+        design.info["fastest_controller_pole"] = design.fastest_controller_pole
+        return design
+
+    def _solve_direct(self, P, b0: PlantBlocks, nmeas: int, ncon: int,
+                      discrete: bool) -> Design:
+        """The LMI design on ``P`` itself (continuous or discrete LMIs)."""
+        n = b0.n
         t_start = time.perf_counter()
         b, sc = _scale_plant(b0, self.scale)
         D22s = b.D22
@@ -2074,7 +2122,16 @@ class LmiSynthesizer:
             fi_kw = dict(kw, options={**kw["options"], "input_sparse_dropzeros": False})
         # z is scaled by 1/γ_opt for the reconstruction (γ_opt -> 1: the LMIs are then
         # homogeneous in size whatever the units of z); the levels scale the same way
-        zs = 1.0 / gamma_opt if gamma_opt > 0 else 1.0
+        # (an infimum at 0 within its accuracy gives no unit: 0.1·σ̄(D11) then, which
+        # reached 2.6e-6 on a Tustin plant whose infimum 0 needs unbounded gain, where
+        # 1/γ_opt = 1e10 made every FI step infeasible)
+        g_ref = gamma_opt
+        if gamma_opt <= g["accuracy"] or gamma_opt <= 1e-6 * _spectral(b.D11):
+            g_ref = max(gamma_opt, 0.1 * _spectral(b.D11))
+        zs = 1.0 / g_ref if g_ref > 0 else 1.0
+        # an infimum far below that scale: the homotopy may climb that far from it
+        climbs = 6 + (math.ceil(math.log(g_ref / gamma_opt, 4.0)) if 0 < gamma_opt < g_ref
+                      else 0)
         b = PlantBlocks(b.A, b.B1, b.B2, zs * b.C1, b.C2, zs * b.D11, zs * b.D12, b.D21,
                         b.D22, b.dt)
         bd = _transpose(b) if route == "oe" else b
@@ -2207,7 +2264,7 @@ class LmiSynthesizer:
         # near-singular problems (limit-form levels > 0) need shorter steps
         ratio = 0.2 if (st.R.levels or st.S.levels) else 0.1
         best, hlog = _homotopy(step_logged, gamma_opt, gamma_b, ratio=ratio,
-                               confirm=verified)
+                               confirm=verified, max_first_failures=climbs)
         # deliver the lowest level whose controller verifies (intermediate levels were
         # only checked for stability while the homotopy went on)
         best = next((out for out in reversed(successes) if verified(out)), None)
@@ -2217,7 +2274,7 @@ class LmiSynthesizer:
             state.update(G=np.eye(n), rho=1e-6, eager=True)
             successes.clear()
             _, hlog2 = _homotopy(step_logged, gamma_opt, gamma_b, ratio=ratio,
-                                 confirm=verified)
+                                 confirm=verified, max_first_failures=climbs)
             hlog += [{**entry, "eager": True} for entry in hlog2]
             best = next((out for out in reversed(successes) if verified(out)), None)
         for entry in hlog:  # the log says what the verification found
@@ -2360,7 +2417,8 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
                 solver_options: dict[str, Any] | None = None, scale: bool = True,
                 reduced_order_tol: float = 1e-6, eps: float | None = None,
                 coupling_margin: float = 0.0, max_passes: int = 8, pass_rtol: float = 1e-6,
-                use_cache: bool = True, interface: str = "direct") -> Design:
+                use_cache: bool = True, interface: str = "direct",
+                discrete_route: str = "bilinear") -> Design:
     """H∞ synthesis by bounded-real-lemma LMIs (elimination form); see the module docstring.
 
     Parameters
@@ -2404,6 +2462,12 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
         parameter substitution and unpacking (~3 ms per SDP); ``"cvxpy"`` goes through
         the DPP-compiled cvxpy problems. Same problem, same γ_opt to its accuracy
         (tested). Every other solver always goes through cvxpy.
+    discrete_route : {"bilinear", "direct"}, default "bilinear"
+        Discrete plants: ``"bilinear"`` designs on the Tustin continuous equivalent
+        (:mod:`lmi_gimc.bilinear`, ``α = 2/dt``; the same closed-loop norms) and maps the
+        controller back, falling back to the discrete LMIs when a map or the design
+        fails; ``"direct"`` uses the discrete LMIs (``A R Aᵀ − R``), which lose the slow
+        dynamics of plants sampled fast (poles at ``z = 1 − 1e-10``: ``A ≈ I``).
 
     Returns
     -------
@@ -2432,6 +2496,6 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
         P, nmeas, ncon, solver=solver, solver_options=solver_options, backoff=backoff,
         gamma=gamma, scale=scale, reduced_order_tol=reduced_order_tol, eps=eps,
         coupling_margin=coupling_margin, max_passes=max_passes, pass_rtol=pass_rtol,
-        use_cache=use_cache, interface=interface)
+        use_cache=use_cache, interface=interface, discrete_route=discrete_route)
     return syn.solve(P, nmeas, ncon)
 
