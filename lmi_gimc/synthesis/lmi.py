@@ -903,21 +903,13 @@ class _Structure:
     S: _Reduced
 
 
-def _is_stable_matrix(A: np.ndarray, discrete: bool) -> bool:
-    if A.size == 0:
-        return True
-    lam = np.linalg.eigvals(A)
-    scale = max(1.0, float(np.max(np.abs(lam))))
-    if discrete:
-        return bool(np.max(np.abs(lam)) < 1 - 1e-9)
-    return bool(np.max(lam.real) < -1e-9 * scale)
-
-
 def _feedforward(A, B, C, D, discrete: bool) -> bool:
-    """D square, well conditioned and A − B D^{-1} C stable (DF / OE structure)."""
+    """D square, well conditioned and A − B D^{-1} C stable (DF / OE structure), with the
+    stability margin of :func:`_stable_split` (a slow weight pole at −2.5e-6 beside a
+    fast one at −1e4 is stable, which a margin relative to the spectral radius denied)."""
     if D.shape[0] != D.shape[1] or D.size == 0 or np.linalg.cond(D) > 1e8:
         return False
-    return _is_stable_matrix(A - B @ np.linalg.solve(D, C), discrete)
+    return _stable_split(A - B @ np.linalg.solve(D, C), discrete).shape[1] == 0
 
 
 def _stable_split(A: np.ndarray, discrete: bool) -> np.ndarray:
@@ -1403,13 +1395,16 @@ def _run_passes(st: _Structure, base, *, congruence: bool, max_passes: int,
     return {"passes": passes, "solved": solved, "lower": lower, "last": res}
 
 
-def _select(solved: list[dict[str, Any]], pass_rtol: float) -> tuple[dict[str, Any], float]:
+def _select(solved: list[dict[str, Any]], pass_rtol: float,
+            lower: float | None = None) -> tuple[dict[str, Any], float]:
     """The pass whose γ is reported, and the accuracy the passes suggest when no bound is
     certified: the lowest acceptable pass (:func:`_acceptable`; an "optimal_inaccurate"
     one only when a neighbouring acceptable pass confirms it to ``max(10·pass_rtol,
     1e-5)``), with ``max(|primal − dual|, change to its neighbours, distance down to the
     lowest unconfirmed acceptable pass, max(pass_rtol, 1e-6)·γ)``."""
     confirm_rtol = max(10.0 * pass_rtol, 1e-5)
+    if lower is not None:  # a pass below a certified lower bound is not feasible
+        solved = [r for r in solved if r["gamma"] >= lower - 1e-9 * abs(lower)] or solved
 
     def confirmed(j: int) -> bool:
         r = solved[j]
@@ -1457,7 +1452,8 @@ def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_ca
         runs.append(run)
         if run["lower"] is not None:
             lower = run["lower"] if lower is None else max(lower, run["lower"])
-        run["candidate"] = next((r for r in reversed(run["solved"]) if _acceptable(r)), None)
+        run["candidate"] = next((r for r in reversed(run["solved"]) if _acceptable(r)),
+                                run["solved"][-1] if run["solved"] else None)
         run["upper"] = None
         if run["candidate"] is not None:
             u, ulog = _upper_bound(st, *run["candidate"]["coords"], run["candidate"], base,
@@ -1481,7 +1477,12 @@ def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_ca
         gamma = min(max(best["gamma"], lower), upper)
         acc = max(upper - gamma, gamma - lower, floor * abs(gamma))
     else:
-        best, acc = _select(solved, pass_rtol)
+        best, acc = _select(solved, pass_rtol, lower)
+        if not best and cands:
+            # no pass the solver stands by: the last one, with an accuracy reaching down
+            # to the lower bound (or to 0); the delivered controller bounds it from above
+            best = cands[0]["candidate"]
+            acc = best["gamma"] - (lower if lower is not None else 0.0)
         if not best:
             last = runs[0]["last"] or {"status": "solver_error", "report": {}}
             raise _status_error(last, "gamma_opt LMI", solver)
@@ -1499,6 +1500,35 @@ def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_ca
     return {"gamma": gamma, "accuracy": acc, "passes": passes, "gap": _gap(best),
             "status": best["status"], "certified": certified, "runs": len(runs),
             "bounds": {"lower": lower, "upper": upper, "upper_log": ulogs}}
+
+
+def _gamma_opt_scaled(b: PlantBlocks, st: _Structure, discrete: bool,
+                      **kw) -> dict[str, Any]:
+    """:func:`_gamma_opt`, repeated with ``z`` scaled by a power of two near ``1/γ``
+    (``γ`` the certified lower bound, else γ_opt) when γ_opt lies outside [1e-2, 1e2] or
+    its bounds are not certified: the ``−γI`` blocks are then of the size of the rest of
+    the data (γ_opt 1.7e4 of an unstable plant: passes from 1.3e3 to 1.74e4 and no
+    certified upper bound unscaled). The better result is kept (certified first, then
+    the narrower bracket), in the units of the original ``z``."""
+    g = _gamma_opt(st, **kw)
+    ref = g["bounds"]["lower"] if g["bounds"]["lower"] else g["gamma"]
+    if g["certified"] and 1e-2 <= abs(g["gamma"]) <= 1e2 or not ref or ref <= 0:
+        return g
+    zs = 2.0 ** round(-math.log2(ref))
+    bz = PlantBlocks(b.A, b.B1, b.B2, zs * b.C1, b.C2, zs * b.D11, zs * b.D12, b.D21,
+                     b.D22, b.dt)
+    try:
+        g2 = _gamma_opt(_structure(bz, discrete), **kw)
+    except SolverError:
+        return g
+    bounds = {k: (v / zs if isinstance(v, float) else v) for k, v in g2["bounds"].items()}
+    g2 = {**g2, "gamma": g2["gamma"] / zs, "accuracy": g2["accuracy"] / zs,
+          "gap": g2["gap"] / zs, "bounds": bounds, "z_scale": zs,
+          "passes": g["passes"] + g2["passes"]}
+    width = {id(x): x["accuracy"] for x in (g, g2)}
+    if (g2["certified"], -width[id(g2)]) > (g["certified"], -width[id(g)]):
+        return g2
+    return g
 
 
 # ----------------------------------------------------------------------------------------
@@ -1557,6 +1587,13 @@ def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver
     if retry and (res["x"] is None or res["status"] not in _SOLVED):
         res = sdp.solve(blocks, solver, {**options, "input_sparse_dropzeros": False})
         res["pattern_retry"] = True
+    if solver == DIRECT_CLARABEL and (res["x"] is None or res["status"] not in _SOLVED):
+        for extra in ({"equilibrate_enable": not options.get("equilibrate_enable", True)},
+                      {"static_regularization_constant": 1e-6}):
+            again = sdp.solve(blocks, solver, {**options, **extra})
+            if again["x"] is not None and again["status"] in _SOLVED:
+                res = {**again, "retry_options": extra}
+                break
     res["cached"] = cached
     return res
 
@@ -2031,7 +2068,12 @@ class LmiSynthesizer:
             design = self._solve_bilinear(P, nmeas, ncon)
             if design is not None:
                 return design
-        return self._solve_direct(P, b0, nmeas, ncon, discrete)
+        try:
+            return self._solve_direct(P, b0, nmeas, ncon, discrete)
+        except SolverError as err:
+            if err.status != "reconstruction_failed" or not err.details.get("w_split"):
+                raise
+            return self._solve_direct(P, b0, nmeas, ncon, discrete, w_split=False)
 
     def _solve_bilinear(self, P, nmeas: int, ncon: int) -> Design | None:
         """A discrete ``P`` through its Tustin continuous equivalent (:mod:`lmi_gimc.bilinear`,
@@ -2059,9 +2101,11 @@ class LmiSynthesizer:
         design.info["fastest_controller_pole"] = design.fastest_controller_pole
         return design
 
-    def _solve_direct(self, P, b0: PlantBlocks, nmeas: int, ncon: int,
-                      discrete: bool) -> Design:
-        """The LMI design on ``P`` itself (continuous or discrete LMIs)."""
+    def _solve_direct(self, P, b0: PlantBlocks, nmeas: int, ncon: int, discrete: bool,
+                      w_split: bool = True) -> Design:
+        """The LMI design on ``P`` itself (continuous or discrete LMIs); ``w_split``: the
+        controller stage of the elimination route scales z and w by 1/√γ_opt each
+        (else z by 1/γ_opt)."""
         n = b0.n
         t_start = time.perf_counter()
         b, sc = _scale_plant(b0, self.scale)
@@ -2078,7 +2122,7 @@ class LmiSynthesizer:
         g_kw = dict(eps=0.0, max_passes=self.max_passes, pass_rtol=self.pass_rtol)
         retry: dict[str, Any] | None = None
         try:
-            g = _gamma_opt(st, **g_kw, **common)
+            g = _gamma_opt_scaled(b, st, discrete, **g_kw, **common)
         except InfeasibleError:
             raise
         except SolverError as err:
@@ -2093,7 +2137,7 @@ class LmiSynthesizer:
             opts["max_iter"] = max(int(self.solver_options.get("max_iter", 400)) * 2,
                                    _RETRY_OPTIONS["max_iter"])
             retry = {"first_error": str(err), "first_status": err.status, "options": opts}
-            g = _gamma_opt(st, **g_kw, **{**common, "options": opts})
+            g = _gamma_opt_scaled(b, st, discrete, **g_kw, **{**common, "options": opts})
             # the controller stage faces the same numerics: it uses the retry options too
             common["options"] = opts
         gamma_opt = g["gamma"]
@@ -2132,8 +2176,16 @@ class LmiSynthesizer:
         # an infimum far below that scale: the homotopy may climb that far from it
         climbs = 6 + (math.ceil(math.log(g_ref / gamma_opt, 4.0)) if 0 < gamma_opt < g_ref
                       else 0)
-        b = PlantBlocks(b.A, b.B1, b.B2, zs * b.C1, b.C2, zs * b.D11, zs * b.D12, b.D21,
-                        b.D22, b.dt)
+        # the elimination route with γ_opt > 1 splits the scaling between z and w
+        # (1/√γ_opt each: an unstable plant at γ_opt 271 reached its level only so);
+        # the other scaling is the fallback (see solve)
+        sw = 1.0
+        if w_split and route == "rs" and zs < 1.0:
+            sw = math.sqrt(zs)
+            zs = sw
+        b = PlantBlocks(b.A, sw * b.B1, b.B2, zs * b.C1, b.C2, zs * sw * b.D11, zs * b.D12,
+                        sw * b.D21, b.D22, b.dt)
+        zs = zs * sw
         bd = _transpose(b) if route == "oe" else b
         # first trust region R̂ ⪰ 1e-6·I (balanced coordinates, γ_opt scaled to 1); then
         # R̂ ⪰ 1e-2·I in the coordinates of the previous solution (R may shrink 100×/step)
@@ -2199,6 +2251,13 @@ class LmiSynthesizer:
                 if route in ("df", "oe"):
                     res = _fi_step(bd, gd, state["G"], state["rho"], discrete, **fi_kw)
                     stages.append(res)
+                    if (res["x"] is None or res["status"] not in _SOLVED) and not successes:
+                        # no level reached yet: the first trust region R̂ ⪰ 1e-6·I can
+                        # exclude the tiny R of fast modes (a weight pole at 1e4 rad/s)
+                        res = _fi_step(bd, gd, state["G"], 1e-12, discrete, **fi_kw)
+                        stages.append(res)
+                        if res["x"] is not None and res["status"] in _SOLVED:
+                            state["rho"] = 1e-12
                     if res["x"] is None or res["status"] not in _SOLVED:
                         state["reason"] = f"full-information LMI: {res['status']}"
                         return None
@@ -2291,7 +2350,8 @@ class LmiSynthesizer:
             raise SolverError(
                 "no controller could be reconstructed from the LMI solutions",
                 status="reconstruction_failed", details={"gamma_opt": gamma_opt,
-                                                         "homotopy": hlog},
+                                                         "homotopy": hlog,
+                                                         "w_split": sw != 1.0},
                 hint="a larger backoff, scale=True, or another solver")
         reached = best["gamma_target"]
         if reached > gamma_b * (1 + 1e-12):

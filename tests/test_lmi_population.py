@@ -1,0 +1,182 @@
+"""The LMI method on a seeded random population and on published reference cases.
+
+Invariants checked on every draw of :func:`lmi_gimc.population.draw_population` (the
+textbook mixed-sensitivity class: slow W1 poles, unstable and non-minimum-phase plants,
+MIMO, ZOH and Tustin discretisations, singular W2-empty variants), regular or singular:
+
+* a controller is delivered (no exception), closed-loop stable, exact norm at most its
+  target;
+* ``gamma_opt − accuracy`` is not above the exact norm of the delivered controller, nor
+  ``gamma_opt + accuracy`` below the sound lower bound of
+  :func:`lmi_gimc.synthesis.riccati.gamma_lower_bound` (1e-9 relative slack: the
+  accuracy of ``hinf_norm`` on these loops);
+* against slycot's SB10AD (``control.hinfsyn``, on the Tustin equivalent of a discrete
+  plant; regular draws only, SB10AD's class): ``gamma_opt − accuracy`` is not above the exact norm of SB10AD's controller
+  whenever that controller stabilises, and where SB10AD's γ is evidence (its controller
+  verifies at that γ, and the γ is not below the sound lower bound) γ_opt is within the
+  stated accuracy and within 1e-5 relative of it.
+
+The family is the draws of the first 55 of seed 11 with at most 8 states (47 draws:
+continuous and discrete, SISO and 2×2, stable, unstable and non-minimum-phase, regular
+and singular); the larger draws take seconds each, and the campaign of
+``benchmarks/stress.py`` covers them.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+
+import lmi_gimc as lg
+from lmi_gimc.bilinear import bilinear_to_continuous, bilinear_to_discrete, tustin_alpha
+from lmi_gimc.population import draw_population
+from lmi_gimc.synthesis.riccati import gamma_lower_bound
+
+POPULATION = [p for p in draw_population(55, 11) if p.plant.nstates <= 8]
+SLACK = 1e-9
+#: the value requirement of the issue: γ_opt within 1e-5 relative of the optimum
+REL_TOL = 1e-5
+
+
+@pytest.fixture(scope="module")
+def designs():
+    """LMI designs of the population, computed once per module (name -> Design)."""
+    out = {}
+
+    def get(p):
+        if p.name not in out:
+            with warnings.catch_warnings():
+                # a backoff that could not be reached is reported with a warning; the
+                # delivered controller is verified against the level it reached
+                warnings.simplefilter("ignore", UserWarning)
+                out[p.name] = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="lmi")
+        return out[p.name]
+
+    return get
+
+
+def _slycot(p):
+    """control.hinfsyn on P (or its Tustin equivalent): its γ and its verified norm."""
+    Pc = p.plant
+    discrete = p.plant.dt not in (0, None)
+    if discrete:
+        Pc = bilinear_to_continuous(p.plant, tustin_alpha(p.plant.dt))
+    try:
+        K, _, gam, _ = ct.hinfsyn(Pc, p.nmeas, p.ncon)
+        if discrete:
+            K = bilinear_to_discrete(K, p.plant.dt, tustin_alpha(p.plant.dt))
+    except Exception:  # SB10AD's own refusals (its rank tests): no evidence either way
+        return math.nan, {"stable": False, "gamma": math.inf}
+    return float(gam), lg.verify_controller(p.plant, K, p.nmeas, p.ncon)
+
+
+@pytest.mark.parametrize("p", POPULATION, ids=lambda p: p.name)
+def test_population_invariants(p, designs):
+    d = designs(p)
+    assert d.stable and d.verified
+    acc = d.gamma_opt_accuracy
+    assert acc is not None and acc >= 0
+    assert d.gamma_opt - acc <= d.gamma * (1 + SLACK)
+    lower = gamma_lower_bound(p.plant, p.nmeas, p.ncon)["bound"]
+    assert d.gamma_opt + acc >= lower * (1 - SLACK)
+
+
+@pytest.mark.slycot
+@pytest.mark.parametrize("p", [p for p in POPULATION if p.regular], ids=lambda p: p.name)
+def test_population_against_slycot(p, designs):
+    pytest.importorskip("slycot")
+    d = designs(p)
+    gam, v = _slycot(p)
+    if v["stable"]:
+        assert d.gamma_opt - d.gamma_opt_accuracy <= v["gamma"] * (1 + SLACK)
+    lower = gamma_lower_bound(p.plant, p.nmeas, p.ncon)["bound"]
+    if not (v["stable"] and v["gamma"] <= gam * (1 + 1e-6) and gam >= lower):
+        return  # SB10AD's γ is no evidence here
+    err = abs(d.gamma_opt - gam)
+    assert err <= d.gamma_opt_accuracy + 2e-8 * gam  # SB10AD's γ is good to ~1e-8
+    assert err <= REL_TOL * gam
+
+
+def test_population_has_the_intended_mix():
+    kinds = {(p.features["size"], p.features["time"] != "ct") for p in POPULATION}
+    assert {(1, False), (2, False), (1, True)} <= kinds
+    assert len(POPULATION) >= 40
+    assert any(not p.regular for p in POPULATION)
+    assert any(p.features["plant"] == "unstable" for p in POPULATION)
+
+
+# ---------------------------------------------------------------------------------------
+# Published cases
+# ---------------------------------------------------------------------------------------
+def test_python_control_exact_solution_example():
+    """python-control's robust_test.py: ss(-1, [1 1], [1; 1], [0 1; 1 0]); SB10AD gives
+    K = −1/(s + 3), which cancels w exactly: γ_opt = 0."""
+    P = ct.ss(-1, [[1, 1]], [[1], [1]], [[0, 1], [1, 0]])
+    d = lg.hinfsyn(P, 1, 1, method="lmi")
+    assert d.verified
+    assert d.gamma_opt - d.gamma_opt_accuracy <= 0.0 <= d.gamma_opt + d.gamma_opt_accuracy
+    assert d.gamma_opt_accuracy < 1e-6
+    assert d.gamma < 1e-6
+
+
+def test_python_control_mixsyn_example():
+    """python-control's robust_test.py mixsyn case: Skogestad–Postlethwaite example 2.11
+    with ωB = 10, A = 1e-4, W2 = 1; the book gives γ ≈ 1.37, SB10AD 1.3659253."""
+    s = ct.tf([1, 0], 1)
+    G = 200 / (10 * s + 1) / (0.05 * s + 1) ** 2
+    W1 = (s / 1.5 + 10) / (s + 10 * 1e-4)
+    P = lg.mixed_sensitivity_plant(G, W1, ct.tf(1, 1))
+    d = lg.hinfsyn(P, 1, 1, method="lmi")
+    assert d.verified
+    assert abs(d.gamma_opt - 1.3659253) <= 0.5e-7 + d.gamma_opt_accuracy
+    assert d.gamma_opt == pytest.approx(1.3659253, rel=REL_TOL)
+
+
+def _sp38(wb1: float, wb2: float):
+    G = ct.tf([[[1.0], [1.0]], [[2.0, 1.0], [2.0]]], [[[0.2, 1.2, 1.0]] * 2] * 2)
+
+    def wp(wb):
+        return ct.ss(ct.tf([1 / 1.5, wb], [1, wb * 1e-4]))
+
+    return lg.mixed_sensitivity_plant(G, ct.append(wp(wb1), wp(wb2)), ct.tf(1, 1))
+
+
+@pytest.mark.parametrize("wb, gamma", [((0.25, 25.0), 2.91618), ((25.0, 0.25), 6.72285)],
+                         ids=["design2", "design3"])
+def test_sp_example_3_8_designs_2_and_3(wb, gamma):
+    """problems/sp_example_3_8_mimo.toml [paper]: designs 2 and 3 (the book prints 2.92
+    and 6.73; SB10AD gives 2.91618 and 6.72285 to the digits shown)."""
+    d = lg.hinfsyn(_sp38(*wb), 2, 2, method="lmi")
+    assert d.verified
+    assert abs(d.gamma_opt - gamma) <= 0.5e-5 + d.gamma_opt_accuracy
+    assert d.gamma_opt == pytest.approx(gamma, rel=REL_TOL)
+
+
+def test_stated_accuracy_is_a_certified_bracket_on_a_hard_draw():
+    """A draw whose R solution spans 1e11 (a fast high-pass weight mode and a slow W1
+    pole): the bracket comes from a verified lower bound (weak duality) and a verified
+    feasible point, and it holds the optimum (SB10AD: 1.9892384)."""
+    p = next(q for q in draw_population(60, 1) if q.seed == 100044)
+    d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="lmi")
+    assert d.info["gamma_certified"]
+    b = d.info["gamma_bounds"]
+    assert b["lower"] <= 1.9892384 * (1 + 1e-7) and b["upper"] >= 1.9892384 * (1 - 1e-7)
+    assert abs(d.gamma_opt - 1.9892384) <= d.gamma_opt_accuracy + 1e-7
+    assert d.gamma_opt == pytest.approx(1.9892384, rel=REL_TOL)
+
+
+def test_zero_infimum_not_attained_delivers_a_controller():
+    """A Tustin S-only design whose infimum 0 needs unbounded gain (biproper
+    minimum-phase plant, no control weight): a controller is delivered, with a warning
+    that the backoff was not reached, and the accuracy covers 0."""
+    p = next(q for q in draw_population(60, 1) if q.seed == 100036)
+    with pytest.warns(UserWarning, match="could not be built"):
+        d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="lmi")
+    assert d.verified
+    assert d.gamma_opt - d.gamma_opt_accuracy <= 0.0
+    assert d.gamma < 1e-3
+    assert np.isfinite(d.fastest_controller_pole)
