@@ -33,26 +33,41 @@ seed: 4e-2). Three devices give the infimum to ~1e-7 instead:
    remaining block plus a variable-free LMI. Repeating this follows the infinite-zero
    structure (three levels for the seed problem: ``G_N`` has relative degree 3). The
    coupling becomes ``[[R_u, U_Rᵀ U_S], [U_Sᵀ U_R, S_u]] ⪰ 0`` on the remaining blocks.
-2. *Whole variable at infinity*: disturbance feedforward (``D21`` invertible and
-   ``A − B1 D21⁻¹ C2`` stable — every GIMC Q-design plant, where ``y = d``) lets ``S → ∞``
-   (Finsler's lemma), so only the R-LMI and ``R_u ⪰ 0`` remain; output estimation is the
-   dual (``R → ∞``).
-3. *Rescaling passes*: after each solve the variables are rescaled by a congruence with
-   the square root of the solution (``_expand_factor``), each LMI in its own coordinates,
-   and the problem is solved again; the passes stop when γ changes by less than
-   ``pass_rtol`` relative (default 1e-6, the floor of the stated accuracy: smaller changes
-   cannot improve it; at n = 24, 1e-7 cost three more passes, each moving γ < 1e-6).
+2. *Variables at infinity on stable modes*: ``D21`` square and invertible (every
+   ``augw`` plant, ``y = w − G u``, and every GIMC Q-design plant, where ``y = d``) lets
+   ``S → ∞`` on the stable invariant subspace of ``Ã = A − B1 D21⁻¹ C2``; the S-LMI keeps
+   ``S_u = Uᵀ S U`` on the other modes (U orthonormal, from an ordered Schur form) and the
+   coupling becomes ``[[R, U], [Uᵀ, S_u]] ⪰ 0``. With ``Ã`` stable (disturbance
+   feedforward) S disappears and only the R-LMI and ``R_u ⪰ 0`` remain. ``D12`` square
+   (output estimation) is the dual (``R → ∞``).
+3. *Rescaling passes*: the first pass is solved on equilibrated data (diagonal
+   power-of-two scalings of the variables and of the block rows, symmetric Ruiz
+   iterations); after each solve the variables are rescaled by a congruence with the
+   square root of the solution and each block by the inverse square root of its slack
+   (``_expand_factor``), and the problem is solved again; the passes stop when γ changes
+   by less than ``pass_rtol`` relative (default 1e-6) or lies that close above the
+   certified lower bound. A pass Clarabel does not finish is retried with other settings.
 
 These LMIs are solved non-strictly (margin 0: ``γ_opt`` is an infimum, and a margin as
 small as ``1e-9·‖data‖`` moved it by 1e-3 on a discretised seed problem).
-``gamma_opt_accuracy = max(|primal − dual| of the selected pass, change of γ to the
-neighbouring passes, distance down to the lowest unconfirmed acceptable pass,
-max(pass_rtol, 1e-6)·γ_opt)`` states the agreement of the solver and of the
-passes; it is not a certified bound (no certified dual bound exists in general when the
-primal optimum is not attained). The tests compare ``γ_opt`` with independent values: a
-Riccati bisection and slycot on regular problems, an independent regular formulation of
-the same infimum for the singular seed problem, and the bilinear transform for discrete
-time.
+``gamma_opt_accuracy`` comes from certified bounds wherever they are obtained: below,
+weak duality with the pass's duals moved exactly onto the dual constraints (positive
+semidefinite by construction, checked); above, a point whose blocks are positive definite
+beyond the rounding allowance (checked by their eigenvalues on the equilibrated data, an
+exact transform of the original ones). γ_opt is a pass's γ clipped into the bracket and
+the accuracy its distance to the farther bound (at least ``max(pass_rtol, 1e-6)·γ_opt``).
+A pass below a certified lower bound is discarded; a wide bracket triggers a second run
+(variables rescaled only) and, for γ far from 1, a γ stage with z rescaled. Without both
+bounds the passes' agreement is used, widened to the bound there is and to the delivered
+controller's exact norm. ``info["gamma_certified"]`` and ``info["gamma_bounds"]`` say
+which. docs/lmi.md gives the measurements.
+
+Discrete time
+-------------
+By default (``discrete_route="bilinear"``) a discrete plant is designed on its Tustin
+continuous equivalent (:mod:`lmi_gimc.bilinear`, ``α = 2/dt``: the same closed-loop H∞
+norms) and the controller mapped back and verified on the discrete plant; the discrete
+LMIs below are the fallback, and ``discrete_route="direct"`` uses them alone.
 
 The delivered controller (conditioning)
 ---------------------------------------
@@ -107,7 +122,9 @@ Scaling
 The plant is balanced first: a power-of-two diagonal state similarity from
 :func:`scipy.linalg.matrix_balance` on ``[[|A|, |B|], [|C|, 0]]`` (bordered to a square
 matrix) and power-of-two scalings of ``u`` and ``y``; the controller maps back as
-``K = Su K̃ Sy``. ``w`` and ``z`` (hence γ) are not scaled for γ_opt.
+``K = Su K̃ Sy``. ``z`` (hence γ) is scaled for γ_opt only when γ lies far from 1; the
+controller stage scales ``z`` by ``1/γ_opt`` (the elimination route, for γ_opt > 1,
+``z`` and ``w`` by ``1/√γ_opt`` each).
 
 Compiled form
 -------------
@@ -1191,6 +1208,18 @@ def _rounding_allowance(data, x: np.ndarray) -> list[float]:
     return out
 
 
+def _base_data(st: _Structure, base) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The γ problem's data in the base (equilibrated) coordinates, computed once per
+    :func:`_gamma_opt` (``base`` carries it after the first call). The diagonal
+    power-of-two scalings make them an exact transform of the unscaled data, which is
+    what the certificates are checked on."""
+    if len(base) > 3:
+        return base[3]
+    LR0, LS0, W0 = base[:3]
+    data0, _ = _gamma_blocks(st, LR0, LS0, 0.0)
+    return _congruent(data0, W0)
+
+
 def _upper_bound(st: _Structure, LR, LS, W, last: dict[str, Any], base, *, eps: float,
                  solver: str, options: dict,
                  use_cache: bool) -> tuple[float | None, dict[str, Any]]:
@@ -1201,9 +1230,8 @@ def _upper_bound(st: _Structure, LR, LS, W, last: dict[str, Any], base, *, eps: 
     The point solves the γ problem with each original block ``⪰ τ_i I`` (in the solved
     coordinates ``τ_i W_iᵀ W_i``), ``τ_i`` four rounding allowances at the last pass's
     solution; raised 30× (twice) when the check fails."""
-    LR0, LS0, W0 = base
-    data0, _ = _gamma_blocks(st, LR0, LS0, 0.0)
-    data0 = _congruent(data0, W0)
+    LR0, LS0, W0 = base[:3]
+    data0 = _base_data(st, base)
     T = [np.linalg.solve(w0, w) for w0, w in zip(W0, W, strict=True)]
     tau = [4.0 * a for a in _rounding_allowance(
         data0, _original_x(st, *last["coords"][:2], last, LR0, LS0))]
@@ -1265,12 +1293,11 @@ def _lower_bound(st: _Structure, res: dict[str, Any],
     if res.get("x") is None or res.get("duals") is None:
         return None, {"reason": "no duals"}
     _, _, W = res["coords"]
-    LR0, LS0, W0 = base
-    data0, nvar = _gamma_blocks(st, LR0, LS0, 0.0)
-    data0 = _congruent(data0, W0)
+    LR0, LS0, W0 = base[:3]
+    data0 = _base_data(st, base)
     T = [np.linalg.solve(w0, w) for w0, w in zip(W0, W, strict=True)]
     Z0 = [t @ z @ t.T for t, z in zip(T, res["duals"], strict=True)]
-    bound, lam, left = _repaired_dual(data0, Z0, nvar)
+    bound, lam, left = _repaired_dual(data0, Z0, res["x"].size)
     # the residual left enters as Σ x_k r_k: bounded with ten times the pass's solution
     x = _original_x(st, *res["coords"][:2], res, LR0, LS0)
     slack = 10.0 * float(np.abs(left) @ np.maximum(np.abs(x), 1.0))
@@ -1363,7 +1390,7 @@ def _run_passes(st: _Structure, base, *, congruence: bool, max_passes: int,
     (its solution is not feasible) ends the run and is not used."""
     passes: list[dict[str, Any]] = []
     solved: list[dict[str, Any]] = []
-    lower, res, coords = None, {}, base
+    lower, res, coords = None, {}, base[:3]
     for _ in range(max_passes):
         try:
             res = _solve_pass(st, coords, **kw)
@@ -1444,6 +1471,7 @@ def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_ca
     ``max(pass_rtol, 1e-6)·γ``). Without both bounds the passes' own estimate
     (:func:`_select`) is used, widened to any bound there is."""
     base = _equilibrate(st)
+    base = (*base, _base_data(st, base))
     kw = dict(eps=eps, solver=solver, options=options, use_cache=use_cache)
     runs, lower, upper, ulogs = [], None, None, []
     for congruence in (True, False):
@@ -2390,10 +2418,9 @@ class LmiSynthesizer:
             "gamma_gap": g["gap"],
             "gamma_certified": g["certified"],
             "gamma_bounds": g.get("bounds"),
-            "accuracy_method": "max(|primal - dual| of the selected pass, change of gamma to "
-                               "the neighbouring rescaling passes, distance down to the "
-                               "lowest unconfirmed acceptable pass, max(pass_rtol, 1e-6) * "
-                               "gamma_opt)",
+            "accuracy_method": ("distance to the farther certified bound" if g["certified"]
+                                else "agreement of the passes, widened to the bounds there "
+                                     "are and to the delivered controller's exact norm"),
             "structure": {"n": n, "R_limit_order": st.R.r, "S_limit_order": st.S.r,
                           "R_levels": st.R.levels, "S_levels": st.S.levels,
                           "R_infinite": st.R.infinite, "S_infinite": st.S.infinite},
