@@ -8,7 +8,8 @@ fastest controller pole, the method's condition figures and its timings. A metho
 cannot be applied (e.g. the Riccati formulas on a singular problem, ``D12`` rank
 deficient) or that fails gives a row too, whose ``status`` and ``reason`` say why; with
 ``regularize=eps`` a Riccati row that does not apply is followed by the answer for the
-openly regularised plant (``hinfsyn(..., method="riccati", regularize=eps)``).
+openly regularised plant (``hinfsyn(..., method="riccati", regularize=eps)``). The
+warnings a method emits are kept on its row (:attr:`CompareRow.warnings`), not printed.
 
 Everything here is numerics and formatting: :func:`rows_to_markdown` returns a string, the
 CLI prints it.
@@ -16,16 +17,20 @@ CLI prints it.
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
-import time
-import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from .errors import AssumptionError, LmiGimcError
+from .errors import OptionError
+from .gimc import json_number
+from .gimc_design import problem_plant
+from .outcome import STATUSES, Outcome, attempt, design_status, one_line
+from .pipeline import design_problem
 from .problem import Problem
 from .synthesis import METHODS, Design, hinfsyn
 
@@ -36,16 +41,9 @@ __all__ = [
     "rows_to_markdown",
     "STATUSES",
     "design_status",
+    "design_figures",
+    "as_float",
 ]
-
-#: Values of :attr:`CompareRow.status`:
-#:
-#: ``"ok"``             the controller is verified: closed loop stable and exact norm at most
-#:                      the target (:attr:`Design.verified`);
-#: ``"unverified"``     the method returned a controller that fails that check;
-#: ``"not applicable"`` the method's assumptions fail (:class:`AssumptionError`);
-#: ``"failed"``         any other error of the method (solver failure, infeasibility, ...).
-STATUSES = ("ok", "unverified", "not applicable", "failed")
 
 _TIMES = ("compile_time", "solve_time", "verify_time")
 
@@ -137,95 +135,92 @@ def _json_value(x):
     if isinstance(x, (int, np.integer)):
         return int(x)
     if isinstance(x, (float, np.floating)):
-        x = float(x)
-        if math.isnan(x):
-            return None
-        if math.isinf(x):
-            return "inf" if x > 0 else "-inf"
-        return x
+        return json_number(float(x))
     return x
 
 
 def as_float(x) -> float:
+    """``float(x)``, NaN for None or a value that is not a number."""
     try:
         return math.nan if x is None else float(x)
     except (TypeError, ValueError):
         return math.nan
 
 
-def design_status(design: Design) -> tuple[str, str | None]:
-    """``("ok", None)`` for a verified design, else ``("unverified", why)``."""
-    if design.verified:
-        return "ok", None
-    if not design.stable:
-        return "unverified", "the closed loop with the delivered controller is unstable"
-    return "unverified", (f"exact closed-loop norm {design.gamma:.6g} exceeds the target "
-                          f"{design.gamma_target:.6g} the controller was designed for")
+def _conditions(info: Mapping[str, Any]) -> dict[str, float]:
+    return {k: float(v) for k, v in info.items()
+            if k.startswith("cond") and isinstance(v, (int, float, np.number))
+            and not isinstance(v, bool)}
 
 
-def one_line(text: str) -> str:
-    """An exception message on one line (for table cells and CSV rows)."""
-    return " ".join(str(text).split())
-
-
-def _row_from_design(label: str, method: str, design: Design, total: float,
-                     caught: list[str]) -> CompareRow:
-    status, reason = design_status(design)
+def design_figures(design: Design) -> dict[str, Any]:
+    """The figures of a design that a comparison row and a sweep row share, by column name:
+    ``gamma_claimed, gamma_opt_accuracy, gamma_target, gamma_exact, stable, order,
+    fastest_pole, compile_time, solve_time, verify_time``."""
     info = design.info
-    conditions = {k: float(v) for k, v in info.items()
-                  if k.startswith("cond") and isinstance(v, (int, float, np.number))
-                  and not isinstance(v, bool)}
-    return CompareRow(
-        method=label, base_method=method, status=status, reason=reason,
-        gamma_claimed=float(design.gamma_opt), gamma_opt_accuracy=design.gamma_opt_accuracy,
-        gamma_target=float(design.gamma_target), gamma_exact=float(design.gamma),
-        stable=bool(design.stable), order=int(design.order),
-        fastest_pole=float(design.fastest_controller_pole), conditions=conditions,
-        compile_time=as_float(info.get("compile_time")),
-        solve_time=as_float(info.get("solve_time")),
-        verify_time=as_float(info.get("verify_time")), total_time=total,
-        regularized=None if info.get("regularized") is None else as_float(info["regularized"]),
-        warnings=caught, design=design)
+    return {
+        "gamma_claimed": float(design.gamma_opt),
+        "gamma_opt_accuracy": design.gamma_opt_accuracy,
+        "gamma_target": float(design.gamma_target),
+        "gamma_exact": float(design.gamma),
+        "stable": bool(design.stable),
+        "order": int(design.order),
+        "fastest_pole": float(design.fastest_controller_pole),
+        **{k: as_float(info.get(k)) for k in _TIMES},
+    }
 
 
-def _run(label: str, method: str, P, nmeas: int, ncon: int, options: Mapping[str, Any],
-         strict: bool) -> CompareRow:
-    t0 = time.perf_counter()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            design = hinfsyn(P, nmeas, ncon, method=method, **options)
-        except AssumptionError as err:
-            status, reason, design = "not applicable", one_line(err), None
-        except LmiGimcError as err:
-            status, reason, design = "failed", f"{type(err).__name__}: {one_line(err)}", None
-        except Exception as err:  # a bug in a method must not sink the comparison
-            if strict:
-                raise
-            status = "failed"
-            reason = f"unexpected {type(err).__name__} (a bug, please report): {one_line(err)}"
-            design = None
-    total = time.perf_counter() - t0
-    texts = list(dict.fromkeys(f"{w.category.__name__}: {one_line(w.message)}"
-                               for w in caught))
+def _row(label: str, method: str, outcome: Outcome) -> CompareRow:
+    design: Design | None = outcome.value
+    row = CompareRow(method=label, base_method=method, status=outcome.status,
+                     reason=outcome.reason, total_time=outcome.seconds,
+                     warnings=list(outcome.warnings), design=design)
     if design is None:
-        return CompareRow(method=label, base_method=method, status=status, reason=reason,
-                          total_time=total, warnings=texts)
-    return _row_from_design(label, method, design, total, texts)
+        return row
+    info = design.info
+    return dataclasses.replace(
+        row, **design_figures(design), conditions=_conditions(info),
+        regularized=None if info.get("regularized") is None else as_float(info["regularized"]))
 
 
-def _plant_of(problem_or_plant, form: str | None):
+def _designer(problem_or_plant, form: str | None) -> Callable[[str, dict], Design]:
+    """``design(method, options) -> Design`` for a Problem or a ``(P, nmeas, ncon)`` tuple."""
     if isinstance(problem_or_plant, Problem):
-        from .gimc_design import problem_plant
-
-        P, nmeas, ncon, _ = problem_plant(problem_or_plant, form)
-        return P, nmeas, ncon
+        problem = problem_or_plant
+        problem_plant(problem, form)  # a malformed problem is an error, not a row
+        return lambda method, opts: design_problem(problem, method, form=form, **opts).design
     if isinstance(problem_or_plant, Sequence) and len(problem_or_plant) in (3, 4):
         P, nmeas, ncon = problem_or_plant[:3]
-        return P, int(nmeas), int(ncon)
-    raise LmiGimcError(
+        return lambda method, opts: hinfsyn(P, int(nmeas), int(ncon), method=method, **opts)
+    raise OptionError(
         "compare needs a Problem or a tuple (P, nmeas, ncon) (optionally with the kind "
         f"from problem_plant as a fourth entry), got {type(problem_or_plant).__name__}")
+
+
+def _check_arguments(methods: list[str], regularize, options: Mapping[str, Any]) -> None:
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown:
+        raise OptionError(f"unknown method(s) {unknown}; choose from {sorted(METHODS)}")
+    if not methods:
+        raise OptionError("no method to compare")
+    if regularize is not None and not (isinstance(regularize, (int, float))
+                                       and math.isfinite(regularize) and regularize > 0):
+        raise OptionError(f"regularize must be a number > 0, got {regularize!r}")
+    extra = sorted(set(options) - set(METHODS))
+    if extra:
+        raise OptionError(f"options given for unknown method(s) {extra}")
+
+
+def _regularized_row(design, opts: dict, eps: float, strict: bool) -> CompareRow:
+    label = f"riccati (regularized ε={eps:g})"
+    opts = {**opts, "regularize": eps}
+    row = _row(label, "riccati", attempt(lambda: design("riccati", opts), strict=strict))
+    note = None if row.design is None else row.design.info.get("note")
+    note = one_line(note) if note else (
+        f"design for the regularised plant (ε={eps:g}): γ claimed is that of the perturbed "
+        "problem, an upper bound on the singular infimum")
+    return dataclasses.replace(row, regularized=eps,
+                               reason=note if row.reason is None else f"{note}; {row.reason}")
 
 
 def compare(problem_or_plant, methods: Sequence[str] = ("lmi", "youla", "riccati"), *,
@@ -237,9 +232,10 @@ def compare(problem_or_plant, methods: Sequence[str] = ("lmi", "youla", "riccati
     Parameters
     ----------
     problem_or_plant : Problem or tuple
-        A :class:`~lmi_gimc.problem.Problem` (its generalized plant from
-        :func:`lmi_gimc.gimc_design.problem_plant`: the GIMC Q-design plant when it has a K0,
-        else the mixed-sensitivity plant), or ``(P, nmeas, ncon)``.
+        A :class:`~lmi_gimc.problem.Problem`, designed by :func:`lmi_gimc.design_problem`
+        (the GIMC Q-design plant when it has a K0, else the mixed-sensitivity plant; its
+        ``[design]`` table applies), or ``(P, nmeas, ncon)``, designed by
+        :func:`lmi_gimc.hinfsyn`.
     methods : sequence of str
         Names from :data:`lmi_gimc.synthesis.METHODS`, in the order of the rows.
     form : {"open", "closed"} or None
@@ -263,41 +259,23 @@ def compare(problem_or_plant, methods: Sequence[str] = ("lmi", "youla", "riccati
 
     Raises
     ------
-    LmiGimcError
+    OptionError
         An unknown method name, a bad ``regularize`` or a bad ``problem_or_plant``.
     ProblemError
         From building the generalized plant of a Problem.
     """
     methods = list(methods)
-    unknown = [m for m in methods if m not in METHODS]
-    if unknown:
-        raise LmiGimcError(f"unknown method(s) {unknown}; choose from {sorted(METHODS)}")
-    if not methods:
-        raise LmiGimcError("no method to compare")
-    if regularize is not None and not (isinstance(regularize, (int, float))
-                                       and math.isfinite(regularize) and regularize > 0):
-        raise LmiGimcError(f"regularize must be a number > 0, got {regularize!r}")
     options = dict(options or {})
-    extra = sorted(set(options) - set(METHODS))
-    if extra:
-        raise LmiGimcError(f"options given for unknown method(s) {extra}")
-    P, nmeas, ncon = _plant_of(problem_or_plant, form)
+    _check_arguments(methods, regularize, options)
+    design = _designer(problem_or_plant, form)
     rows: list[CompareRow] = []
     for method in methods:
         opts = dict(options.get(method, {}))
-        row = _run(method, method, P, nmeas, ncon, opts, strict)
+        row = _row(method, method, attempt(functools.partial(design, method, opts),
+                                           strict=strict))
         rows.append(row)
-        if (method == "riccati" and regularize is not None and row.status == "not applicable"):
-            opts["regularize"] = float(regularize)
-            label = f"riccati (regularized ε={float(regularize):g})"
-            reg = _run(label, method, P, nmeas, ncon, opts, strict)
-            reg.regularized = float(regularize)
-            note = None if reg.design is None else reg.design.info.get("note")
-            note = one_line(note) if note else (
-                f"design for the regularised plant (ε={float(regularize):g}): γ claimed is "
-                "that of the perturbed problem, an upper bound on the singular infimum")
-            reg.reason = note if reg.reason is None else f"{note}; {reg.reason}"
-            rows.append(reg)
+        if method == "riccati" and regularize is not None and row.status == "not applicable":
+            rows.append(_regularized_row(design, opts, float(regularize), strict))
     return rows
 
 

@@ -44,6 +44,7 @@ __all__ = [
     "Implementability",
     "implementability",
     "NYQUIST_FACTOR",
+    "json_number",
 ]
 
 
@@ -173,6 +174,13 @@ def disturbance_rejection_db(loop: GimcLoop, omega) -> np.ndarray:
         return 20 * np.log10(s)
 
 
+def json_number(x):
+    """``x`` for JSON: NaN becomes None and ±inf the strings ``"inf"``/``"-inf"``."""
+    if isinstance(x, float) and (math.isnan(x) or math.isinf(x)):
+        return None if math.isnan(x) else ("inf" if x > 0 else "-inf")
+    return x
+
+
 @dataclass(frozen=True)
 class RobustStability:
     """Small-gain robust-stability test for ``G = G_N (1 + Δ)``.
@@ -189,6 +197,11 @@ class RobustStability:
     peak_frequency: float
     margin: float
     holds: bool
+
+    def to_dict(self) -> dict:
+        """Plain data (:func:`json_number`)."""
+        return {"peak": json_number(self.peak), "margin": json_number(self.margin),
+                "holds": self.holds, "peak_frequency": json_number(self.peak_frequency)}
 
 
 def robust_stability(loop: GimcLoop, weight=None, bound: float = 1.0) -> RobustStability:
@@ -262,12 +275,8 @@ class Implementability:
     warnings: tuple[str, ...]
 
     def to_dict(self) -> dict:
-        """Plain data; infinities as the strings ``"inf"``, NaN as None."""
-        def clean(x):
-            if isinstance(x, float) and not math.isfinite(x):
-                return None if math.isnan(x) else "inf"
-            return x
-        return {k: (list(v) if k == "warnings" else clean(v))
+        """Plain data (:func:`json_number`)."""
+        return {k: (list(v) if k == "warnings" else json_number(v))
                 for k, v in self.__dict__.items()}
 
 

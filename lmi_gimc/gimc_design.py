@@ -1,36 +1,56 @@
-"""From a Problem to a verified, analysed GIMC design (or a plain mixed-sensitivity one).
+"""From a Problem to its generalized plant and a verified design; the GIMC design object.
 
-``design_gimc(problem, method=...)`` builds the Q-design plant (:func:`gimc_plant`),
-synthesises it with the chosen method (:func:`lmi_gimc.hinfsyn`), turns the controller
-into the Youla parameter Q and assembles the GIMC loop for analysis. Everything here is
-numerics: no printing, no files (see :mod:`lmi_gimc.report` and :mod:`lmi_gimc.cli`).
+:func:`problem_plant` builds the generalized plant a Problem asks for (the GIMC Q-design
+plant when it has an outer controller K0, else the plain mixed-sensitivity plant);
+:func:`synthesize_problem` designs it with a method, applying the problem file's
+``[design.youla]`` specifications (:func:`youla_specs_from_problem`) for the Youla method;
+:func:`design_gimc` turns the controller into the Youla parameter Q and returns a
+:class:`GimcDesign`, whose analysis (robust stability, disturbance rejection, time
+responses, implementability) is computed on first access. :func:`lmi_gimc.design_problem`
+is the entry point for both kinds of problem. Numerics only: no printing, no files (see
+:mod:`lmi_gimc.report` and :mod:`lmi_gimc.cli`).
 """
 
 from __future__ import annotations
 
+import difflib
+import functools
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from importlib import import_module
+from typing import Any, NamedTuple
 
 import control as ct
 import numpy as np
 
-from .errors import ProblemError
+from .errors import OptionError, ProblemError
 from .formulation import GIMC_FORMS, gimc_plant, mixed_sensitivity_plant, q_from_controller
 from .gimc import (
     GimcLoop,
     Implementability,
     RobustStability,
     implementability,
+    json_number,
     robust_stability,
 )
 from .problem import Problem
 from .simulate import TimeResponse, simulate
-from .synthesis import Design, hinfsyn
+from .synthesis import METHODS, Design, hinfsyn
+from .synthesis.youla import (
+    Channel,
+    DCGain,
+    HighFrequencyGain,
+    IntegralAction,
+    PeakControl,
+    StepEnvelope,
+)
 from .systems import as_statespace, frequency_response, poles
 
-__all__ = ["design_gimc", "GimcDesign", "problem_plant", "youla_specs_from_problem",
+__all__ = ["design_gimc", "GimcDesign", "ProblemPlant", "problem_plant", "gimc_form",
+           "synthesis_function", "synthesize_problem", "youla_specs_from_problem",
+           "peak_control", "design_fields", "info_fields", "pole_list",
            "REJECTION_FREQUENCIES", "YOULA_SPEC_KEYS"]
 
 #: Frequencies (rad/s) at which the disturbance-rejection improvement is reported
@@ -38,27 +58,157 @@ __all__ = ["design_gimc", "GimcDesign", "problem_plant", "youla_specs_from_probl
 REJECTION_FREQUENCIES = (0.0, 0.1, 1.0, 10.0)
 
 
-def problem_plant(problem: Problem, form: str | None = None):
-    """The generalized plant a Problem asks for: ``(P, nmeas, ncon, kind)``.
+# --------------------------------------------------------------------------------------
+# the generalized plant of a problem
+# --------------------------------------------------------------------------------------
+class ProblemPlant(NamedTuple):
+    """The generalized plant of a Problem (unpacks as ``P, nmeas, ncon, kind``).
 
-    With a K0 the GIMC Q-design plant (``kind="gimc"``, form from the argument, else
-    ``problem.design["form"]``, else ``"open"``); without one the plain
-    mixed-sensitivity plant of the plant and weights (``kind="mixed_sensitivity"``).
+    Attributes
+    ----------
+    P : control.StateSpace
+        Inputs ``[w; u]``, outputs ``[z; y]``.
+    nmeas, ncon : int
+        Number of measurements ``y`` (last outputs) and controls ``u`` (last inputs).
+    kind : str
+        ``"gimc"`` (the Q-design plant) or ``"mixed_sensitivity"``.
     """
-    if problem.K0 is not None:
-        form = form or problem.design.get("form", "open")
-        if form not in GIMC_FORMS:
-            raise ProblemError(f"form must be one of {GIMC_FORMS}, got {form!r}",
-                               file=problem.path, key="design.form")
-        P = gimc_plant(problem.plant, problem.K0, problem.W1, problem.W2, problem.W3, form=form)
-        return P, problem.ny, problem.nu, "gimc"
-    P = mixed_sensitivity_plant(problem.plant, problem.W1, problem.W2, problem.W3)
-    return P, problem.ny, problem.nu, "mixed_sensitivity"
 
+    P: ct.StateSpace
+    nmeas: int
+    ncon: int
+    kind: str
+
+
+def gimc_form(problem: Problem, form: str | None = None) -> str | None:
+    """The Q-design form of ``problem``: ``form``, else ``problem.design["form"]``, else
+    ``"open"``; None for a problem without K0.
+
+    Raises :class:`ProblemError` (key ``design.form``) for an unknown form, or a ``form``
+    given for a problem without K0.
+    """
+    if problem.K0 is None:
+        if form is not None:
+            raise ProblemError("the Q-design form applies to GIMC problems; this problem has "
+                               "no [K0] (a plain mixed-sensitivity problem)",
+                               file=problem.path, key="design.form")
+        return None
+    form = form or problem.design.get("form", "open")
+    if form not in GIMC_FORMS:
+        raise ProblemError(f"form must be one of {GIMC_FORMS}, got {form!r}",
+                           file=problem.path, key="design.form")
+    return form
+
+
+def problem_plant(problem: Problem, form: str | None = None) -> ProblemPlant:
+    """The generalized plant a Problem asks for.
+
+    With a K0 the GIMC Q-design plant (``kind="gimc"``, form from :func:`gimc_form`);
+    without one the plain mixed-sensitivity plant of the plant and weights
+    (``kind="mixed_sensitivity"``).
+    """
+    form = gimc_form(problem, form)
+    if form is not None:
+        P = gimc_plant(problem.plant, problem.K0, problem.W1, problem.W2, problem.W3, form=form)
+        return ProblemPlant(P, problem.ny, problem.nu, "gimc")
+    P = mixed_sensitivity_plant(problem.plant, problem.W1, problem.W2, problem.W3)
+    return ProblemPlant(P, problem.ny, problem.nu, "mixed_sensitivity")
+
+
+# --------------------------------------------------------------------------------------
+# the [design.youla] table
+# --------------------------------------------------------------------------------------
+def _did_you_mean(word: str, choices) -> str:
+    close = difflib.get_close_matches(word, choices, n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+@dataclass(frozen=True)
+class _SpecReader:
+    """Reads the entries of one problem's ``[design.youla]`` table; errors name the key."""
+
+    problem: Problem
+
+    def fail(self, key: str, message: str) -> ProblemError:
+        return ProblemError(message, file=self.problem.path, key=f"design.youla.{key}")
+
+    def number(self, key: str, value, positive: bool = True) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
+                value) or (positive and value <= 0):
+            raise self.fail(key, f"expected a finite {'positive ' if positive else ''}"
+                            f"number, got {value!r}")
+        return float(value)
+
+    def table(self, key: str, value, allowed: tuple[str, ...],
+              required: tuple[str, ...]) -> Mapping[str, Any]:
+        if not isinstance(value, dict):
+            raise self.fail(key, f"expected a table with keys {allowed}, got {value!r}")
+        for k in value:
+            if k not in allowed:
+                raise self.fail(f"{key}.{k}", f"unknown key {k!r}{_did_you_mean(k, allowed)}; "
+                                f"allowed {allowed}")
+        for k in required:
+            if k not in value:
+                raise self.fail(key, f"missing key {k!r}")
+        return value
+
+    def times(self, key: str, value: Mapping[str, Any]) -> np.ndarray:
+        horizon = self.number(f"{key}.horizon",
+                              value.get("horizon", self.problem.scenario.horizon))
+        n = value.get("n_points", 200)
+        if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+            raise self.fail(f"{key}.n_points", f"expected an integer >= 2, got {n!r}")
+        return np.linspace(0.0, horizon, n)
+
+
+def _integral_action(r: _SpecReader, key: str, value) -> IntegralAction | None:
+    if not isinstance(value, bool):
+        raise r.fail(key, f"expected true or false, got {value!r}")
+    return IntegralAction(r.problem.plant, name=key) if value else None
+
+
+def _dc_gain(r: _SpecReader, key: str, value) -> DCGain:
+    # Qy = −Q on the GIMC plant
+    return DCGain(-r.number(key, value, positive=False), name=key)
+
+
+def _high_frequency_gain(r: _SpecReader, key: str, value) -> HighFrequencyGain:
+    v = r.table(key, value, ("bound", "omega_min"), ("bound", "omega_min"))
+    return HighFrequencyGain(r.number(f"{key}.bound", v["bound"]),
+                             r.number(f"{key}.omega_min", v["omega_min"]), name=key)
+
+
+def _peak_control(r: _SpecReader, key: str, value) -> PeakControl:
+    v = r.table(key, value, ("bound", "horizon", "n_points"), ("bound",))
+    return PeakControl(r.number(f"{key}.bound", v["bound"]), r.times(key, v), name=key)
+
+
+def _disturbance_envelope(r: _SpecReader, key: str, value) -> StepEnvelope:
+    v = r.table(key, value, ("settling_time", "band", "undershoot", "horizon", "n_points"),
+                ("settling_time", "band"))
+    t = r.times(key, v)
+    ts = r.number(f"{key}.settling_time", v["settling_time"])
+    band = r.number(f"{key}.band", v["band"])
+    under = r.number(f"{key}.undershoot", v["undershoot"]) if "undershoot" in v else math.inf
+    G = as_statespace(r.problem.plant)
+    one = ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.eye(1))
+    S0 = ct.feedback(one, as_statespace(r.problem.K0) * G)
+    # y = S0 (1 − G_N Q) d = S0 (1 + G_N Qy) d  with Qy = −Q
+    return StepEnvelope(t=t, lower=np.where(t >= ts, -band, -under),
+                        upper=np.where(t >= ts, band, math.inf),
+                        channel=Channel(T0=S0, T1=S0 * G, T2=1.0), name=key)
+
+
+_SPEC_READERS: Mapping[str, Callable[[_SpecReader, str, Any], Any]] = {
+    "integral_action": _integral_action,
+    "dc_gain": _dc_gain,
+    "high_frequency_gain": _high_frequency_gain,
+    "peak_control": _peak_control,
+    "disturbance_envelope": _disturbance_envelope,
+}
 
 #: Keys of the ``[design.youla]`` table of a problem file (convex specs of the Youla method).
-YOULA_SPEC_KEYS = ("integral_action", "dc_gain", "high_frequency_gain", "peak_control",
-                   "disturbance_envelope")
+YOULA_SPEC_KEYS = tuple(_SPEC_READERS)
 
 
 def youla_specs_from_problem(problem: Problem) -> list:
@@ -79,93 +229,79 @@ def youla_specs_from_problem(problem: Problem) -> list:
 
     Raises :class:`ProblemError` naming ``design.youla.<key>`` for unknown keys or bad values.
     """
-    from .synthesis.youla import (
-        Channel,
-        DCGain,
-        HighFrequencyGain,
-        IntegralAction,
-        PeakControl,
-        StepEnvelope,
-    )
-
     table = problem.design.get("youla", {})
-    file = problem.path
     if not isinstance(table, dict):
-        raise ProblemError("must be a table", file=file, key="design.youla")
-    import difflib
-
-    def fail(key, msg):
-        return ProblemError(msg, file=file, key=f"design.youla.{key}")
-
-    def num(key, sub, value, positive=True):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
-                value) or (positive and value <= 0):
-            raise fail(f"{key}.{sub}" if sub else key,
-                       f"expected a finite {'positive ' if positive else ''}number, got {value!r}")
-        return float(value)
-
-    def sub_table(key, value, allowed, required):
-        if not isinstance(value, dict):
-            raise fail(key, f"expected a table with keys {allowed}, got {value!r}")
-        for k in value:
-            if k not in allowed:
-                close = difflib.get_close_matches(k, allowed, n=1)
-                hint = f" (did you mean {close[0]!r}?)" if close else ""
-                raise fail(f"{key}.{k}", f"unknown key {k!r}{hint}; allowed {allowed}")
-        for k in required:
-            if k not in value:
-                raise fail(key, f"missing key {k!r}")
-        return value
-
-    def times(key, value):
-        horizon = num(key, "horizon", value.get("horizon", problem.scenario.horizon))
-        n = value.get("n_points", 200)
-        if isinstance(n, bool) or not isinstance(n, int) or n < 2:
-            raise fail(f"{key}.n_points", f"expected an integer >= 2, got {n!r}")
-        return np.linspace(0.0, horizon, n)
-
+        raise ProblemError("must be a table", file=problem.path, key="design.youla")
+    reader = _SpecReader(problem)
     specs = []
     for key, value in table.items():
-        if key not in YOULA_SPEC_KEYS:
-            close = difflib.get_close_matches(key, YOULA_SPEC_KEYS, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise fail(key, f"unknown Youla specification {key!r}{hint}; known: "
-                       f"{', '.join(YOULA_SPEC_KEYS)}")
-        if key == "integral_action":
-            if not isinstance(value, bool):
-                raise fail(key, f"expected true or false, got {value!r}")
-            if value:
-                specs.append(IntegralAction(problem.plant, name="integral_action"))
-        elif key == "dc_gain":
-            # Qy = −Q on the GIMC plant
-            specs.append(DCGain(-num(key, "", value, positive=False), name="dc_gain"))
-        elif key == "high_frequency_gain":
-            v = sub_table(key, value, ("bound", "omega_min"), ("bound", "omega_min"))
-            specs.append(HighFrequencyGain(num(key, "bound", v["bound"]),
-                                           num(key, "omega_min", v["omega_min"]),
-                                           name="high_frequency_gain"))
-        elif key == "peak_control":
-            v = sub_table(key, value, ("bound", "horizon", "n_points"), ("bound",))
-            specs.append(PeakControl(num(key, "bound", v["bound"]), times(key, v),
-                                     name="peak_control"))
-        elif key == "disturbance_envelope":
-            v = sub_table(key, value, ("settling_time", "band", "undershoot", "horizon",
-                                       "n_points"), ("settling_time", "band"))
-            t = times(key, v)
-            ts = num(key, "settling_time", v["settling_time"])
-            band = num(key, "band", v["band"])
-            under = num(key, "undershoot", v.get("undershoot", math.inf)) \
-                if "undershoot" in v else math.inf
-            upper = np.where(t >= ts, band, math.inf)
-            lower = np.where(t >= ts, -band, -under)
-            G = as_statespace(problem.plant)
-            S0 = ct.feedback(ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)),
-                                   np.eye(1)), as_statespace(problem.K0) * G)
-            # y = S0 (1 − G_N Q) d = S0 (1 + G_N Qy) d  with Qy = −Q
-            specs.append(StepEnvelope(t=t, lower=lower, upper=upper,
-                                      channel=Channel(T0=S0, T1=S0 * G, T2=1.0),
-                                      name="disturbance_envelope"))
+        read = _SPEC_READERS.get(key)
+        if read is None:
+            raise reader.fail(key, f"unknown Youla specification {key!r}"
+                              f"{_did_you_mean(key, YOULA_SPEC_KEYS)}; known: "
+                              f"{', '.join(YOULA_SPEC_KEYS)}")
+        spec = read(reader, key, value)
+        if spec is not None:
+            specs.append(spec)
     return specs
+
+
+# --------------------------------------------------------------------------------------
+# the design of a problem
+# --------------------------------------------------------------------------------------
+def synthesis_function(method: str) -> Callable[..., Design]:
+    """The synthesis function of ``method``, with the signature of :func:`lmi_gimc.hinfsyn`.
+
+    ``method`` is a name of :data:`lmi_gimc.synthesis.METHODS` (the function is
+    :func:`lmi_gimc.hinfsyn` with that method) or ``"package.module:function"`` for a
+    function ``f(P, nmeas, ncon, **options)`` that returns a :class:`Design`.
+
+    Raises :class:`OptionError` for an unknown name or a function that cannot be imported.
+    """
+    if method in METHODS:
+        return functools.partial(hinfsyn, method=method)
+    if not (isinstance(method, str) and ":" in method):
+        raise OptionError(f"unknown method {method!r}; choose one of {sorted(METHODS)} or "
+                          "give a synthesis function as 'package.module:function'")
+    module_name, _, func_name = method.partition(":")
+    try:
+        func = getattr(import_module(module_name), func_name)
+    except (ImportError, AttributeError) as err:
+        raise OptionError(f"cannot import the synthesis function of method {method!r}: "
+                          f"{err}") from err
+    if not callable(func):
+        raise OptionError(f"method {method!r}: {func_name} is not callable")
+    return func
+
+
+def _problem_options(problem: Problem, kind: str, method: str,
+                     options: Mapping[str, Any]) -> dict[str, Any]:
+    """The method's options with the problem file's ``[design.youla]`` specifications."""
+    options = dict(options)
+    if method != "youla" or "specs" in options:
+        return options
+    if kind != "gimc":
+        if problem.design.get("youla"):
+            raise ProblemError("the Youla specifications are about the GIMC parameter Q; "
+                               "this problem has no [K0]", file=problem.path,
+                               key="design.youla")
+        return options
+    options["specs"] = youla_specs_from_problem(problem)
+    return options
+
+
+def synthesize_problem(problem: Problem, method: str = "lmi", *, form: str | None = None,
+                       **options) -> Design:
+    """The verified :class:`Design` of ``problem``'s generalized plant (:func:`problem_plant`).
+
+    ``method`` as in :func:`synthesis_function`; ``options`` go to it. For
+    ``method="youla"`` the ``[design.youla]`` specifications of a GIMC problem
+    (:func:`youla_specs_from_problem`) are used unless ``specs=`` is given; on a problem
+    without K0 such a table is refused (:class:`ProblemError`, key ``design.youla``).
+    """
+    synthesize = synthesis_function(method)
+    P, nmeas, ncon, kind = problem_plant(problem, form)
+    return synthesize(P, nmeas, ncon, **_problem_options(problem, kind, method, options))
 
 
 def design_gimc(problem: Problem, method: str = "lmi", *, form: str | None = None,
@@ -176,7 +312,9 @@ def design_gimc(problem: Problem, method: str = "lmi", *, form: str | None = Non
     ----------
     problem : Problem
         Must have a K0 (the outer controller) and a stable plant.
-    method : {"lmi", "riccati", "youla"}
+    method : str
+        ``"lmi"``, ``"riccati"``, ``"youla"`` (or ``"package.module:function"``, see
+        :func:`synthesis_function`).
     form : {"open", "closed"} or None
         Q-design plant (see :func:`lmi_gimc.gimc_plant`); default from the problem's
         ``[design]`` table, else ``"open"`` (the paper's choice).
@@ -193,38 +331,48 @@ def design_gimc(problem: Problem, method: str = "lmi", *, form: str | None = Non
     """
     if problem.K0 is None:
         raise ProblemError("GIMC needs an outer controller K0", file=problem.path, key="K0")
-    P, nmeas, ncon, _ = problem_plant(problem, form)
-    form = form or problem.design.get("form", "open")
-    if method == "youla" and "specs" not in options:
-        options["specs"] = youla_specs_from_problem(problem)
-    design = hinfsyn(P, nmeas, ncon, method=method, **options)
-    Q = q_from_controller(design.controller)
-    return GimcDesign(problem=problem, method=method, form=form, design=design, Q=Q)
+    design = synthesize_problem(problem, method, form=form, **options)
+    return GimcDesign(problem=problem, method=method, form=gimc_form(problem, form),
+                      design=design, Q=q_from_controller(design.controller))
 
 
-_PI_RS: dict[tuple, RobustStability] = {}
+# --------------------------------------------------------------------------------------
+# the GIMC design and its analysis
+# --------------------------------------------------------------------------------------
+def peak_control(response: TimeResponse) -> float:
+    """``max |u(t)|`` over every control channel of a response (0 without samples)."""
+    return float(np.max(np.abs(response.U))) if response.U.size else 0.0
 
 
-def _pi_key(loop: GimcLoop, unc) -> tuple:
-    """Exact identity of (G_N, K0, uncertainty): their realisations' bytes."""
-    def ss_bytes(sys):
-        return tuple(np.ascontiguousarray(M, dtype=float).tobytes() + bytes(str(np.shape(M)),
-                                                                            "ascii")
-                     for M in (sys.A, sys.B, sys.C, sys.D)) + (str(sys.dt),)
-    if unc is None:
-        u: tuple = ("bound", 1.0)
-    elif unc.weight is not None:
-        u = ("weight",) + ss_bytes(as_statespace(unc.weight)) + (unc.bound,)
-    else:
-        u = ("bound", float(unc.bound))
-    return ss_bytes(loop.G_N) + ss_bytes(loop.K0) + u
+def design_fields(design: Design) -> dict[str, Any]:
+    """The figures of a verified design that every summary reports, JSON-ready."""
+    return {
+        "gamma_method": design.gamma_opt,
+        "gamma_opt_accuracy": design.gamma_opt_accuracy,
+        "gamma_target": design.gamma_target,
+        "gamma_exact": json_number(design.gamma),
+        "stable": design.stable,
+        "verified": design.verified,
+    }
+
+
+def info_fields(design: Design) -> dict[str, Any]:
+    """The plain scalar entries of ``design.info``, JSON-ready."""
+    return {k: json_number(v) for k, v in design.info.items()
+            if isinstance(v, (int, float, str, bool)) or v is None}
+
+
+def pole_list(sys) -> list[list[float]]:
+    """The poles of ``sys`` as ``[re, im]`` pairs, by magnitude, then imaginary part."""
+    return [[float(z.real), float(z.imag)]
+            for z in sorted(poles(sys), key=lambda z: (abs(z), z.imag))]
 
 
 @dataclass
 class GimcDesign:
     """A GIMC design: the Youla parameter, its H∞ design and the analysis of the loop.
 
-    Analysis results are computed on first access and cached.
+    Analysis results are computed on first access and cached on the object.
     """
 
     problem: Problem
@@ -250,23 +398,13 @@ class GimcDesign:
         unc = self.problem.uncertainty
         if unc is None:
             return robust_stability(loop, bound=1.0)
-        return robust_stability(loop, weight=unc.weight, bound=unc.bound) if unc.weight \
-            is not None else robust_stability(loop, bound=unc.bound)
+        return robust_stability(loop, weight=unc.weight, bound=unc.bound)
 
     @cached_property
     def robust_stability(self) -> dict[str, RobustStability]:
-        """Small-gain test for the problem's multiplicative uncertainty, PI and GIMC.
-
-        The PI figure depends on G_N, K0 and the uncertainty only; it is kept per process
-        for the last few of them (a sweep over the weights computes it once).
-        """
-        key = _pi_key(self.pi_loop, self.problem.uncertainty)
-        pi = _PI_RS.get(key)
-        if pi is None:
-            pi = _PI_RS[key] = self._rs(self.pi_loop)
-            while len(_PI_RS) > 16:
-                _PI_RS.pop(next(iter(_PI_RS)))
-        return {"PI": pi, "GIMC": self._rs(self.loop)}
+        """Small-gain test for the problem's multiplicative uncertainty, PI and GIMC
+        (a constant bound 1 when the problem has no uncertainty)."""
+        return {"PI": self._rs(self.pi_loop), "GIMC": self._rs(self.loop)}
 
     @cached_property
     def rejection_improvement_db(self) -> dict[float, float]:
@@ -282,9 +420,8 @@ class GimcDesign:
         return dict(zip(REJECTION_FREQUENCIES, self._improvement(w).tolist(), strict=True))
 
     def _improvement(self, w):
-        # I − G_N(jω) Q(jω) from the two factors' responses: the same values as the
-        # response of the product's realisation, at a fraction of the cost (the solves
-        # scale with the cube of each factor's order, not of their sum)
+        # I − G_N(jω) Q(jω) from the responses of the two factors: the solves scale with
+        # the cube of each factor's order rather than of their sum
         G = frequency_response(self.loop.G_N, w)
         S = np.eye(G.shape[1])[None] - G @ frequency_response(self.Q, w)
         s = np.abs(S[:, 0, 0]) if S.shape[1:] == (1, 1) else \
@@ -323,51 +460,31 @@ class GimcDesign:
         """Peak control and |Q(j∞)| (against K0 alone), ‖Q‖∞, the fastest pole of Q and the
         sample time it needs, with warnings for extreme values
         (:func:`lmi_gimc.gimc.implementability`)."""
-        def peak(r: TimeResponse) -> float:
-            return float(np.max(np.abs(r.U))) if r.U.size else 0.0
-
         return implementability(self.Q, self.design.plant,
-                                peak_control=peak(self.responses["GIMC"]),
+                                peak_control=peak_control(self.responses["GIMC"]),
                                 reference=self.loop.K0,
-                                peak_control_reference=peak(self.responses["PI"]), name="Q")
+                                peak_control_reference=peak_control(self.responses["PI"]),
+                                name="Q")
 
     def summary(self) -> dict[str, Any]:
         """Plain-data summary (JSON-serialisable) of the design and its analysis."""
-        d = self.design
-        q_poles = poles(self.Q)
-        rs = self.robust_stability
         max_imp, max_w = self.max_rejection_improvement
-
-        def clean(x):
-            if isinstance(x, float) and (math.isnan(x) or math.isinf(x)):
-                return None if math.isnan(x) else ("inf" if x > 0 else "-inf")
-            return x
-
         return {
             "problem": self.problem.name,
             "method": self.method,
             "form": self.form,
-            "gamma_method": d.gamma_opt,
-            "gamma_opt_accuracy": d.gamma_opt_accuracy,
-            "gamma_target": d.gamma_target,
-            "gamma_exact": clean(d.gamma),
-            "stable": d.stable,
-            "verified": d.verified,
+            **design_fields(self.design),
             "Q_order": int(self.Q.nstates),
-            "Q_poles": [[float(p.real), float(p.imag)] for p in
-                        sorted(q_poles, key=lambda z: (abs(z), z.imag))],
-            "fastest_Q_pole": float(np.max(np.abs(q_poles))) if q_poles.size else 0.0,
-            "robust_stability": {k: {"peak": clean(v.peak), "margin": clean(v.margin),
-                                     "holds": v.holds, "peak_frequency": clean(v.peak_frequency)}
-                                 for k, v in rs.items()},
-            "rejection_improvement_db": {str(k): clean(v) for k, v in
+            "Q_poles": pole_list(self.Q),
+            "fastest_Q_pole": self.design.fastest_controller_pole,
+            "robust_stability": {k: v.to_dict() for k, v in self.robust_stability.items()},
+            "rejection_improvement_db": {str(k): json_number(v) for k, v in
                                          self.rejection_improvement_db.items()},
-            "max_rejection_improvement_db": clean(max_imp),
+            "max_rejection_improvement_db": json_number(max_imp),
             "max_rejection_improvement_frequency": max_w,
             "tracking_deviation": self.tracking_deviation,
-            "tracking": {k: {m: clean(x) for m, x in r.metrics.items()}
+            "tracking": {k: {m: json_number(x) for m, x in r.metrics.items()}
                          for k, r in self.responses.items()},
             "implementability": self.implementability.to_dict(),
-            "info": {k: clean(v) for k, v in d.info.items()
-                     if isinstance(v, (int, float, str, bool)) or v is None},
+            "info": info_fields(self.design),
         }

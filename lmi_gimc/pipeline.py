@@ -10,7 +10,6 @@ the exports treat them alike. Numerics only: no printing, no files.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -18,20 +17,28 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from .errors import ProblemError
 from .gimc import (
     GimcLoop,
     Implementability,
     RobustStability,
     gimc_closed_loop,
     implementability,
+    json_number,
     robust_stability,
 )
-from .gimc_design import GimcDesign, design_gimc, problem_plant
+from .gimc_design import (
+    GimcDesign,
+    design_fields,
+    design_gimc,
+    info_fields,
+    peak_control,
+    pole_list,
+    synthesize_problem,
+)
 from .problem import Problem
 from .simulate import TimeResponse, simulate
-from .synthesis import Design, hinfsyn
-from .systems import as_statespace, poles, statespace
+from .synthesis import Design
+from .systems import as_statespace, statespace
 
 __all__ = ["design_problem", "MixedSensitivityDesign", "FeedbackLoop"]
 
@@ -57,16 +64,6 @@ class FeedbackLoop(GimcLoop):
         D[-ny:] = 0.0
         return statespace(np.asarray(CL.A)[:keep, :keep], np.asarray(CL.B)[:keep], C, D,
                           CL.dt)
-
-
-def _peak_control(r: TimeResponse) -> float:
-    return float(np.max(np.abs(r.U))) if r.U.size else 0.0
-
-
-def _clean(x):
-    if isinstance(x, float) and (math.isnan(x) or math.isinf(x)):
-        return None if math.isnan(x) else ("inf" if x > 0 else "-inf")
-    return x
 
 
 @dataclass
@@ -112,35 +109,24 @@ class MixedSensitivityDesign:
     @cached_property
     def implementability(self) -> Implementability:
         return implementability(self.controller, self.design.plant,
-                                peak_control=_peak_control(self.responses["K"]), name="K")
+                                peak_control=peak_control(self.responses["K"]), name="K")
 
     def summary(self) -> dict[str, Any]:
         """Plain-data summary (JSON-serialisable) of the design and its analysis."""
-        d = self.design
         rs = self.robust_stability
-        k_poles = poles(self.controller)
         return {
             "problem": self.problem.name,
             "kind": self.kind,
             "method": self.method,
-            "gamma_method": d.gamma_opt,
-            "gamma_opt_accuracy": d.gamma_opt_accuracy,
-            "gamma_target": d.gamma_target,
-            "gamma_exact": _clean(d.gamma),
-            "peak_frequency": _clean(d.peak_frequency),
-            "stable": d.stable,
-            "verified": d.verified,
+            **design_fields(self.design),
+            "peak_frequency": json_number(self.design.peak_frequency),
             "K_order": int(self.controller.nstates),
-            "K_poles": [[float(p.real), float(p.imag)] for p in
-                        sorted(k_poles, key=lambda z: (abs(z), z.imag))],
-            "robust_stability": None if rs is None else {
-                "peak": _clean(rs.peak), "margin": _clean(rs.margin), "holds": rs.holds,
-                "peak_frequency": _clean(rs.peak_frequency)},
-            "tracking": {k: {m: _clean(x) for m, x in r.metrics.items()}
+            "K_poles": pole_list(self.controller),
+            "robust_stability": None if rs is None else rs.to_dict(),
+            "tracking": {k: {m: json_number(x) for m, x in r.metrics.items()}
                          for k, r in self.responses.items()},
             "implementability": self.implementability.to_dict(),
-            "info": {k: _clean(v) for k, v in d.info.items()
-                     if isinstance(v, (int, float, str, bool)) or v is None},
+            "info": info_fields(self.design),
         }
 
 
@@ -148,14 +134,24 @@ def design_problem(problem: Problem, method: str = "lmi", *, form: str | None = 
                    **options) -> GimcDesign | MixedSensitivityDesign:
     """Design ``problem`` with ``method``: GIMC when it has a K0, else plain mixed sensitivity.
 
+    The one path from a Problem to a design: the CLI, the report, :func:`lmi_gimc.compare`
+    and :func:`lmi_gimc.run_sweep` call it; its GIMC branch is :func:`lmi_gimc.design_gimc`,
+    and both branches build the plant and read the problem's ``[design]`` table through
+    :func:`lmi_gimc.gimc_design.synthesize_problem`, so the table applies the same way
+    everywhere.
+
     Parameters
     ----------
     problem : Problem
-    method : {"lmi", "riccati", "youla"}
+    method : str
+        ``"lmi"``, ``"riccati"``, ``"youla"``, or ``"package.module:function"`` (see
+        :func:`lmi_gimc.gimc_design.synthesis_function`).
     form : {"open", "closed"} or None
         GIMC Q-design form (see :func:`lmi_gimc.gimc_plant`); only for problems with a K0.
     **options
         Passed to the synthesis method (e.g. ``backoff``; ``regularize`` for Riccati).
+        For ``method="youla"`` on a GIMC problem the ``[design.youla]`` specifications
+        are used unless ``specs=`` is given.
 
     Returns
     -------
@@ -167,16 +163,10 @@ def design_problem(problem: Problem, method: str = "lmi", *, form: str | None = 
     ProblemError
         ``form`` given for a problem without K0, or a ``[design.youla]`` table (its
         specifications are about the GIMC parameter Q) on such a problem.
+    OptionError
+        An unknown method.
     """
     if problem.K0 is not None:
         return design_gimc(problem, method, form=form, **options)
-    if form is not None:
-        raise ProblemError("the Q-design form applies to GIMC problems; this problem has no "
-                           "[K0] (a plain mixed-sensitivity problem)", file=problem.path,
-                           key="design.form")
-    if method == "youla" and "specs" not in options and problem.design.get("youla"):
-        raise ProblemError("the Youla specifications are about the GIMC parameter Q; this "
-                           "problem has no [K0]", file=problem.path, key="design.youla")
-    P, nmeas, ncon, _ = problem_plant(problem)
-    design = hinfsyn(P, nmeas, ncon, method=method, **options)
+    design = synthesize_problem(problem, method, form=form, **options)
     return MixedSensitivityDesign(problem=problem, method=method, design=design)

@@ -7,11 +7,13 @@ interpolation of a discontinuous input blurs the disturbance edge.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
 
+from .errors import OptionError, SystemError_
 from .gimc import GimcLoop
 from .norms import hinf_norm
 from .problem import Scenario
@@ -24,6 +26,7 @@ __all__ = [
     "PerturbedPlant",
     "sample_perturbed_plants",
     "monte_carlo",
+    "PERTURBATION_KINDS",
 ]
 
 
@@ -171,18 +174,39 @@ class PerturbedPlant:
     delta_norm: float
 
 
+#: Kinds of perturbation :func:`sample_perturbed_plants` draws.
+PERTURBATION_KINDS = ("gain", "lag", "poles")
+
+
+def _check_sampling(n, bound, kinds) -> None:
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+        raise OptionError(f"n must be an integer >= 0, got {n!r}")
+    if isinstance(bound, bool) or not isinstance(bound, (int, float)) or not (
+            math.isfinite(bound) and bound > 0):
+        raise OptionError(f"bound must be a finite number > 0, got {bound!r}")
+    unknown = [k for k in kinds if k not in PERTURBATION_KINDS]
+    if unknown or not kinds:
+        raise OptionError(f"kinds must be a non-empty selection of {PERTURBATION_KINDS}, "
+                          f"got {tuple(kinds)!r}")
+
+
 def sample_perturbed_plants(G_N, n: int, bound: float = 1.0, *, seed: int = 0,
-                            kinds=("gain", "lag", "poles")) -> list[PerturbedPlant]:
+                            kinds=PERTURBATION_KINDS) -> list[PerturbedPlant]:
     """Random SISO plants ``G_N (1 + Δ)`` with stable Δ and ``‖Δ‖∞ < bound``.
 
     Kinds (cycled): ``gain`` (Δ = c, |c| < bound); ``lag`` (an unmodelled first-order lag,
     Δ = −c·τs/(τs + 1), τ log-uniform in [1e-3, 1] s, |c| < bound); ``poles`` (the
     denominator of G_N with its roots moved by up to ±30 %, kept when ``‖Δ‖∞ < bound``).
     Each sample carries its exact ``‖Δ‖∞`` from :func:`lmi_gimc.hinf_norm`.
+
+    Raises :class:`~lmi_gimc.LinearSystemError` for a plant that is not SISO and
+    :class:`~lmi_gimc.errors.OptionError` for a bad ``n``, ``bound`` or ``kinds``.
     """
     Gs = as_statespace(G_N, name="G_N")
     if Gs.ninputs != 1 or Gs.noutputs != 1:
-        raise ValueError("sample_perturbed_plants handles SISO plants")
+        raise SystemError_(f"sample_perturbed_plants handles SISO plants; G_N is "
+                           f"{Gs.noutputs}x{Gs.ninputs}")
+    _check_sampling(n, bound, kinds)
     Gt = ct.tf(Gs)
     num = np.atleast_1d(np.squeeze(Gt.num[0][0]))
     den = np.atleast_1d(np.squeeze(Gt.den[0][0]))
@@ -199,7 +223,7 @@ def sample_perturbed_plants(G_N, n: int, bound: float = 1.0, *, seed: int = 0,
         elif kind == "lag":
             tau = 10 ** rng.uniform(-3, 0)
             delta = ct.tf([-abs(c) * tau, 0.0], [tau, 1.0])
-        elif kind == "poles":
+        else:  # "poles"
             factors = 1 + 0.3 * rng.uniform(-1, 1, size=len(roots))
             new_roots = roots.real * factors + 1j * roots.imag * factors
             new_den = np.real(np.poly(new_roots)) * den[0]
@@ -208,8 +232,6 @@ def sample_perturbed_plants(G_N, n: int, bound: float = 1.0, *, seed: int = 0,
             # keep the DC gain so the perturbation is about dynamics
             scale = new_den[-1] / den[-1] if den[-1] != 0 else 1.0
             delta = ct.tf(den * scale, new_den) - 1
-        else:
-            raise ValueError(f"unknown perturbation kind {kind!r}")
         dn = hinf_norm(ct.ss(delta))
         if not np.isfinite(dn) or dn >= bound:
             continue

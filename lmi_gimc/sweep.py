@@ -7,10 +7,12 @@ of the uncertainty (:data:`lmi_gimc.problem.PARAMETERS`); each point is the Prob
 returned by :meth:`Problem.with_params` — a substitution into the data, never string
 templating.
 
-For every point and method, :func:`run_sweep` designs the controller (GIMC Youla parameter
-Q when the problem has a K0, otherwise a plain mixed-sensitivity controller), verifies it
-(exact closed-loop H∞ norm, stability) and, for GIMC, analyses the loop: disturbance
-rejection improvement, small-gain robust-stability margin, tracking metrics.
+For every point and method, :func:`run_sweep` designs the point with
+:func:`lmi_gimc.design_problem` (GIMC Youla parameter Q when the problem has a K0,
+otherwise a plain mixed-sensitivity controller; the ``[design]`` table applies as in every
+other command), verifies it (exact closed-loop H∞ norm, stability) and, for GIMC, analyses
+the loop: disturbance rejection improvement, small-gain robust-stability margin, tracking
+metrics. The warnings of each point are kept in its ``warnings`` column.
 
 Results
     A :class:`pandas.DataFrame`, one row per (point, method), sorted by point index and then
@@ -18,9 +20,8 @@ Results
     ``out=`` each row is appended to a CSV file as soon as it is known (by the parent
     process alone, flushed and fsync'ed), so an interrupted or crashed sweep loses no
     finished row; run again with the same ``out`` and only the missing rows are computed.
-    Each row carries a ``key``: a hash of the substituted problem's data, the point's
-    parameter values, the method, its options and the form, so a changed problem or option
-    is recomputed, never mistaken for a finished point. ``.parquet`` files are supported when
+    Each row carries a ``key`` (:func:`point_key`), so a changed problem or option is
+    recomputed, never mistaken for a finished point. ``.parquet`` files are supported when
     pyarrow (or fastparquet) is installed: rows are journaled to ``<out>.partial.csv`` as
     they finish and the Parquet file is (re)written at the end.
 
@@ -30,21 +31,17 @@ Failures
     with ``status`` and ``reason``; the sweep goes on. A worker process that dies (killed,
     segfault) is detected: the points it may have been computing are re-run one at a time
     in a fresh process, and the one that kills its process again is recorded as
-    ``"failed"`` with reason ``"worker process died ..."``.
+    ``"failed"`` with reason ``"worker process died ..."``. Ctrl-C stops the sweep and its
+    workers and raises :class:`SweepInterrupted` with the finished rows.
 
 Executors
     ``"local"`` (default): a :class:`concurrent.futures.ProcessPoolExecutor` on all cores
-    (``spawn`` start method; BLAS/OpenMP threads limited to 1 per worker, since the cores
-    are used by the processes). ``"dask"``: a Dask distributed cluster at ``scheduler``
-    (an address, a ``distributed.Client`` or a cluster object). ``"serial"``: this process.
-    Scripts using ``"local"`` (or a local Dask cluster) need the usual
-    ``if __name__ == "__main__":`` guard.
-
-Compiled once per structure
-    Work is sent to the workers as plain data (``Problem.to_dict()``); inside each worker the
-    LMI method keeps its compiled cvxpy problems in a module-level cache keyed by the LMI
-    sizes (:mod:`lmi_gimc.synthesis.lmi`), so every point after the first one of a structure
-    only substitutes new numbers and re-solves.
+    (``spawn`` start method; one BLAS/OpenMP thread per worker, since the cores are used by
+    the processes; workers ignore SIGINT). ``"dask"``: a Dask distributed cluster at
+    ``scheduler`` (an address, a ``distributed.Client`` or a cluster object); a point holds
+    no state shared with other points, so Dask workers may run several threads. ``"serial"``:
+    this process. Scripts using ``"local"`` (or a local Dask cluster) need the usual
+    ``if __name__ == "__main__":`` guard. Design notes and measurements: ``docs/sweep.md``.
 """
 
 from __future__ import annotations
@@ -60,23 +57,28 @@ import json
 import math
 import multiprocessing
 import os
+import signal
 import sys
+import threading
 import time
-import warnings
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
 from importlib import import_module
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .compare import as_float, design_status, one_line
-from .errors import AssumptionError, LmiGimcError, ProblemError
-from .problem import PARAMETERS, Problem, SweepAxis, problem_from_dict
-from .synthesis import METHODS
+from .compare import as_float, design_figures
+from .errors import OptionError, ProblemError
+from .gimc_design import GimcDesign, synthesis_function
+from .outcome import attempt, one_line, public_name
+from .pipeline import design_problem
+from .problem import PARAMETERS, Problem, SweepAxis
+from .simulate import simulate
 
 __all__ = [
     "parse_param_spec",
@@ -85,6 +87,7 @@ __all__ = [
     "point_key",
     "run_sweep",
     "read_results",
+    "SweepInterrupted",
     "RESULT_COLUMNS",
     "EXECUTORS",
 ]
@@ -95,12 +98,15 @@ EXECUTORS = ("local", "dask", "serial")
 #: Columns of a results table after ``point`` and the swept parameters (one column per
 #: parameter, named like it, e.g. ``W1.dc_gain``):
 #:
-#: ``method, status, reason, kind`` — the method (label), ``"ok"``/``"unverified"``/
-#: ``"not applicable"``/``"failed"`` (see :data:`lmi_gimc.compare.STATUSES`), why, and
-#: ``"gimc"`` or ``"mixed_sensitivity"``;
+#: ``method, status, reason, warnings, kind`` — the method (label), ``"ok"``/
+#: ``"unverified"``/``"not applicable"``/``"failed"`` (see
+#: :data:`lmi_gimc.outcome.STATUSES`), why, the distinct warnings of the point
+#: (``"Category: message"``, ``"; "``-joined; empty when there were none), and ``"gimc"`` or
+#: ``"mixed_sensitivity"``;
 #: ``gamma_claimed`` (``Design.gamma_opt``), ``gamma_opt_accuracy``, ``gamma_target``,
 #: ``gamma_exact`` (verified exact norm; inf if unstable), ``stable``, ``verified``;
-#: ``order`` (of Q for GIMC, of the controller otherwise), ``fastest_pole`` (rad/s);
+#: ``order`` (of the controller, for GIMC also of Q = −K), ``fastest_pole`` (rad/s,
+#: ``Design.fastest_controller_pole``);
 #: GIMC only (NaN otherwise): ``rejection_max_db`` and ``rejection_max_freq`` (largest
 #: disturbance-rejection improvement of the inner loop, dB, and where, rad/s),
 #: ``rejection_dc_db``, ``rejection_1rad_db`` (at 0 and 1 rad/s), ``rs_margin`` (small-gain
@@ -109,10 +115,10 @@ EXECUTORS = ("local", "dask", "serial")
 #: time-response metrics of the scenario ``overshoot_percent``, ``settling_time`` (s),
 #: ``iae``, ``disturbance_peak``, ``disturbance_recovery_time`` (s), ``peak_control``;
 #: timings in seconds ``compile_time``, ``solve_time``, ``verify_time`` (from the method),
-#: ``synthesis_time`` (wall time of the method call, verification included),
+#: ``synthesis_time`` (wall time of the design, verification included),
 #: ``analysis_time``, ``total_time``; ``key`` (see :func:`point_key`).
 RESULT_COLUMNS: tuple[str, ...] = (
-    "method", "status", "reason", "kind",
+    "method", "status", "reason", "warnings", "kind",
     "gamma_claimed", "gamma_opt_accuracy", "gamma_target", "gamma_exact", "stable", "verified",
     "order", "fastest_pole",
     "rejection_max_db", "rejection_max_freq", "rejection_dc_db", "rejection_1rad_db",
@@ -124,14 +130,14 @@ RESULT_COLUMNS: tuple[str, ...] = (
     "key",
 )
 
-_STR_COLUMNS = ("method", "status", "reason", "kind", "key")
+_STR_COLUMNS = ("method", "status", "reason", "warnings", "kind", "key")
 _BOOL_COLUMNS = ("stable", "verified", "rs_holds")
 _INT_COLUMNS = ("order",)
 _TRACKING = ("overshoot_percent", "settling_time", "iae", "disturbance_peak",
              "disturbance_recovery_time", "peak_control")
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                 "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS", "BLIS_NUM_THREADS")
-_KEY_VERSION = 1
+_KEY_VERSION = 2
 _MAX_VALUES = 100_000  # values of one axis (as problem.py)
 _MAX_POINTS = 1_000_000
 
@@ -323,138 +329,116 @@ def point_key(problem_data: Mapping[str, Any], params: Mapping[str, float], meth
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:20]
 
 
+
 # --------------------------------------------------------------------------------------
-# the work of one (point, method): runs in the workers, plain data in and out
+# the work of one (point, method): runs in the workers, plain data out
 # --------------------------------------------------------------------------------------
-def _resolve_method(method: str) -> Callable:
-    """A registered method name, or ``"package.module:function"`` with hinfsyn's signature."""
-    if method in METHODS:
-        module_name, func_name = METHODS[method]
-    elif isinstance(method, str) and ":" in method:
-        module_name, _, func_name = method.partition(":")
-    else:
-        raise LmiGimcError(f"unknown method {method!r}; choose one of {sorted(METHODS)} or "
-                           "give a synthesis function as 'package.module:function'")
-    try:
-        func = getattr(import_module(module_name), func_name)
-    except (ImportError, AttributeError) as err:
-        raise LmiGimcError(f"cannot import the synthesis function of method {method!r}: "
-                           f"{err}") from err
-    if not callable(func):
-        raise LmiGimcError(f"method {method!r}: {func_name} is not callable")
-    return func
+@dataclass(frozen=True)
+class _Task:
+    """One (point, method) computation, as a worker receives it (pickled)."""
+
+    key: str
+    point: int
+    params: Mapping[str, float]
+    method: str
+    problem: Problem
+    form: str | None
+    options: Mapping[str, Any]
+    analyse: bool
 
 
-def _empty_row(task: Mapping[str, Any]) -> dict[str, Any]:
+def _empty_row(key: str, point: int, params: Mapping[str, float],
+               method: str) -> dict[str, Any]:
     row: dict[str, Any] = dict.fromkeys(RESULT_COLUMNS)
-    row.update(point=task["point"], **task["params"], method=task["method"], key=task["key"])
+    row.update(point=point, **params, method=method, key=key)
     return row
 
 
-def _error_reason(err: BaseException) -> tuple[str, str]:
-    if isinstance(err, AssumptionError):
-        return "not applicable", one_line(err)
-    if isinstance(err, LmiGimcError):
-        return "failed", f"{type(err).__name__}: {one_line(err)}"
-    return "failed", f"unexpected {type(err).__name__}: {one_line(err)}"
+def _task_row(task: _Task) -> dict[str, Any]:
+    return _empty_row(task.key, task.point, task.params, task.method)
 
 
-def _run_task(task: Mapping[str, Any]) -> dict[str, Any]:
+def _failed_row(task: _Task, reason: str) -> dict[str, Any]:
+    row = _task_row(task)
+    row.update(status="failed", reason=reason)
+    return row
+
+
+def _analysis_columns(result: GimcDesign) -> dict[str, Any]:
+    """The GIMC analysis columns of :data:`RESULT_COLUMNS`."""
+    imp, w = result.max_rejection_improvement
+    rej = result.rejection_improvement_db
+    rs = result.robust_stability
+    metrics = simulate(result.loop, result.problem.scenario).metrics  # no PI response column
+    return {"rejection_max_db": imp, "rejection_max_freq": w, "rejection_dc_db": rej[0.0],
+            "rejection_1rad_db": rej[1.0], "rs_margin": rs["GIMC"].margin,
+            "rs_peak": rs["GIMC"].peak, "rs_holds": bool(rs["GIMC"].holds),
+            "rs_margin_pi": rs["PI"].margin,
+            **{k: as_float(metrics.get(k)) for k in _TRACKING}}
+
+
+def _analyse(result: GimcDesign, row: dict[str, Any]) -> tuple[str, ...]:
+    """Fill the analysis columns of ``row``; a failure keeps the synthesis figures and
+    marks the row failed. Returns the analysis warnings."""
+    analysis = attempt(lambda: _analysis_columns(result), design_of=None)
+    row["analysis_time"] = analysis.seconds
+    if analysis.value is not None:
+        row.update(analysis.value)
+    else:
+        row.update(status="failed",
+                   reason=f"analysis of the GIMC loop failed: {analysis.reason}")
+    return analysis.warnings
+
+
+def _run_task(task: _Task) -> dict[str, Any]:
     """Compute one (point, method) row. Never raises: failures become the row's status."""
     t0 = time.perf_counter()
-    row = _empty_row(task)
-    try:
-        with warnings.catch_warnings():
-            # solver and cvxpy warnings would flood a sweep's output; the row's status and
-            # the verified norm say what matters
-            warnings.simplefilter("ignore")
-            _compute(task, row)
-    except Exception as err:  # noqa: BLE001 - one failing point must not stop a sweep
-        row["status"], row["reason"] = _error_reason(err)
+    row = _task_row(task)
+    row["kind"] = "gimc" if task.problem.K0 is not None else "mixed_sensitivity"
+    design = attempt(lambda: design_problem(task.problem, task.method, form=task.form,
+                                            **task.options),
+                     design_of=lambda result: result.design)
+    row.update(status=design.status, reason=design.reason, synthesis_time=design.seconds)
+    caught = design.warnings
+    result = design.value
+    if result is not None:
+        row.update(design_figures(result.design), verified=bool(result.design.verified))
+        if task.analyse and result.kind == "gimc":
+            caught += _analyse(result, row)
+    row["warnings"] = "; ".join(dict.fromkeys(caught)) or None
     row["total_time"] = time.perf_counter() - t0
     return row
 
 
-def _compute(task: Mapping[str, Any], row: dict[str, Any]) -> None:
-    from .formulation import q_from_controller
-    from .gimc_design import GimcDesign, problem_plant
-    from .simulate import simulate
-
-    problem = problem_from_dict(task["problem"], file=task.get("path"))
-    func = _resolve_method(task["method"])
-    P, nmeas, ncon, kind = problem_plant(problem, task.get("form"))
-    row["kind"] = kind
-    ts = time.perf_counter()
-    design = func(P, nmeas, ncon, **task.get("options", {}))
-    row["synthesis_time"] = time.perf_counter() - ts
-    info = design.info
-    row.update(
-        gamma_claimed=float(design.gamma_opt),
-        gamma_opt_accuracy=as_float(design.gamma_opt_accuracy),
-        gamma_target=float(design.gamma_target),
-        gamma_exact=float(design.gamma),
-        stable=bool(design.stable),
-        verified=bool(design.verified),
-        order=int(design.order),
-        fastest_pole=float(design.fastest_controller_pole),
-        compile_time=as_float(info.get("compile_time")),
-        solve_time=as_float(info.get("solve_time")),
-        verify_time=as_float(info.get("verify_time")),
-    )
-    row["status"], row["reason"] = design_status(design)
-    if kind != "gimc" or not task.get("analyse", True):
-        return
-    ta = time.perf_counter()
-    try:
-        form = task.get("form") or problem.design.get("form", "open")
-        g = GimcDesign(problem=problem, method=task["method"], form=form, design=design,
-                       Q=q_from_controller(design.controller))
-        row["order"] = int(g.Q.nstates)
-        row["fastest_pole"] = _fastest(g.Q)
-        imp, w = g.max_rejection_improvement
-        rej = g.rejection_improvement_db
-        rs = g.robust_stability
-        row.update(rejection_max_db=imp, rejection_max_freq=w, rejection_dc_db=rej[0.0],
-                   rejection_1rad_db=rej[1.0], rs_margin=rs["GIMC"].margin,
-                   rs_peak=rs["GIMC"].peak, rs_holds=bool(rs["GIMC"].holds),
-                   rs_margin_pi=rs["PI"].margin)
-        metrics = simulate(g.loop, problem.scenario).metrics  # the PI response is not a column
-        row.update({k: as_float(metrics.get(k)) for k in _TRACKING})
-    except Exception as err:  # noqa: BLE001 - keep the synthesis figures of the row
-        _, reason = _error_reason(err)
-        row["status"] = "failed"
-        row["reason"] = f"analysis of the GIMC loop failed: {reason}"
-    finally:
-        row["analysis_time"] = time.perf_counter() - ta
-
-
-def _fastest(sys) -> float:
-    from .systems import poles
-
-    p = poles(sys)
-    return float(np.max(np.abs(p))) if p.size else 0.0
-
-
-def _crash_row(task: Mapping[str, Any], how: str) -> dict[str, Any]:
-    row = _empty_row(task)
-    row["status"] = "failed"
-    row["reason"] = (f"worker process died while computing this point ({how}); it died "
-                     "again when the point was re-run alone")
-    return row
+def _crash_row(task: _Task, how: str) -> dict[str, Any]:
+    return _failed_row(task, f"worker process died while computing this point ({how}); it "
+                       "died again when the point was re-run alone")
 
 
 # --------------------------------------------------------------------------------------
 # executors: each yields rows as they finish
 # --------------------------------------------------------------------------------------
+def _ignore_interrupts() -> None:
+    """Worker initializer: Ctrl-C is for the parent, which stops the workers itself."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 @contextlib.contextmanager
-def _single_thread_env() -> Iterator[None]:
-    """Spawned workers inherit the environment: one BLAS/OpenMP thread each (set before
-    they import numpy; the parent's own thread pools are already initialised)."""
+def _worker_inheritance() -> Iterator[None]:
+    """What spawned workers inherit from this process while they start: one BLAS/OpenMP
+    thread each (set before they import numpy; the parent's own thread pools are already
+    initialised) and, from the main thread, SIGINT ignored (so no worker sees Ctrl-C,
+    even before its initializer runs)."""
     saved = {k: os.environ.get(k) for k in _THREAD_VARS}
     os.environ.update(dict.fromkeys(_THREAD_VARS, "1"))
+    handler = None
+    if threading.current_thread() is threading.main_thread():
+        handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         yield
     finally:
+        if handler is not None:
+            signal.signal(signal.SIGINT, handler)
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)
@@ -462,83 +446,103 @@ def _single_thread_env() -> Iterator[None]:
                 os.environ[k] = v
 
 
-def _iter_serial(tasks: Sequence[Mapping[str, Any]], workers: int, scheduler
-                 ) -> Iterator[dict[str, Any]]:
+def _iter_serial(tasks: Sequence[_Task], workers: int, scheduler) -> Iterator[dict[str, Any]]:
     for task in tasks:
         yield _run_task(task)
 
 
 def _new_pool(n: int) -> ProcessPoolExecutor:
-    with _single_thread_env():
-        return ProcessPoolExecutor(max_workers=n,
+    with _worker_inheritance():
+        return ProcessPoolExecutor(max_workers=n, initializer=_ignore_interrupts,
                                    mp_context=multiprocessing.get_context("spawn"))
 
 
-def _submit(pool: ProcessPoolExecutor, task: Mapping[str, Any]):
-    # worker processes are started on submit (all at once, or on demand in Python >= 3.12)
-    with _single_thread_env():
+def _submit(pool: ProcessPoolExecutor, task: _Task):
+    # worker processes start on submit (all at once, or on demand)
+    with _worker_inheritance():
         return pool.submit(_run_task, task)
 
 
-def _iter_local(tasks: Sequence[Mapping[str, Any]], workers: int, scheduler
-                ) -> Iterator[dict[str, Any]]:
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """End the pool's workers now: queued points are cancelled, running ones abandoned."""
+    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+    if terminate is not None:
+        terminate()
+        return
+    # before 3.14 the executor has no public way to end its workers: its process table
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join()
+
+
+def _drain(pool: ProcessPoolExecutor, queue: deque[_Task], suspects: list[_Task],
+           workers: int) -> Iterator[dict[str, Any]]:
+    """Rows of the queued points, computed on ``pool`` until the queue is empty or the pool
+    breaks (then the points it may have been computing are appended to ``suspects``)."""
+    inflight: dict[Any, _Task] = {}
+    broken = False
+    while (queue or inflight) and not broken:
+        while queue and len(inflight) < 2 * workers:
+            task = queue.popleft()
+            try:
+                inflight[_submit(pool, task)] = task
+            except BrokenProcessPool:
+                queue.appendleft(task)
+                broken = True
+                break
+        if not inflight:
+            break
+        done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
+        for fut in done:
+            task = inflight.pop(fut)
+            if isinstance(fut.exception(), BrokenProcessPool):
+                suspects.append(task)
+                broken = True
+                continue
+            yield _future_row(fut, task)
+    # after a break every unfinished future fails with the pool; some may have finished
+    wait(list(inflight))
+    for fut, task in inflight.items():
+        if isinstance(fut.exception(), BrokenProcessPool):
+            suspects.append(task)
+        else:
+            yield _future_row(fut, task)
+
+
+def _iter_local(tasks: Sequence[_Task], workers: int, scheduler) -> Iterator[dict[str, Any]]:
     queue = deque(tasks)
-    suspects: list[Mapping[str, Any]] = []
+    suspects: list[_Task] = []
     while queue or suspects:
         if suspects:
             yield from _run_isolated(suspects)
             suspects = []
             continue
         pool = _new_pool(min(workers, len(queue)))
-        inflight: dict[Any, Mapping[str, Any]] = {}
-        broken = False
         try:
-            while (queue or inflight) and not broken:
-                while queue and len(inflight) < 2 * workers:
-                    task = queue.popleft()
-                    try:
-                        inflight[_submit(pool, task)] = task
-                    except BrokenProcessPool:
-                        queue.appendleft(task)
-                        broken = True
-                        break
-                if not inflight:
-                    break
-                done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
-                for fut in done:
-                    task = inflight.pop(fut)
-                    if isinstance(fut.exception(), BrokenProcessPool):
-                        suspects.append(task)
-                        broken = True
-                        continue
-                    yield _future_row(fut, task)
-            if broken:
-                # every unfinished future fails with the pool; some may have finished
-                wait(list(inflight))
-                for fut, task in inflight.items():
-                    if isinstance(fut.exception(), BrokenProcessPool):
-                        suspects.append(task)
-                    else:
-                        yield _future_row(fut, task)
-                inflight.clear()
-        finally:
-            pool.shutdown(wait=not inflight, cancel_futures=True)
+            yield from _drain(pool, queue, suspects, workers)
+        except BaseException:  # Ctrl-C, or the caller stopped consuming rows
+            _stop(pool)
+            raise
+        pool.shutdown(wait=True)
 
 
-def _future_row(fut, task: Mapping[str, Any]) -> dict[str, Any]:
+def _future_row(fut, task: _Task) -> dict[str, Any]:
     """The row of a finished future; an error of the transport itself (e.g. an option that
-    cannot be pickled) becomes a failed row."""
+    cannot be pickled) becomes a failed row, a Ctrl-C that reached the worker stops the
+    sweep."""
     err = fut.exception()
     if err is None:
         return fut.result()
-    row = _empty_row(task)
-    row["status"] = "failed"
-    row["reason"] = f"could not run the point in a worker: {type(err).__name__}: " \
-                    f"{one_line(err)}"
-    return row
+    if isinstance(err, KeyboardInterrupt):
+        raise KeyboardInterrupt from err
+    return _failed_row(task, f"could not run the point in a worker: "
+                       f"{public_name(type(err))}: {one_line(err)}")
 
 
-def _run_isolated(tasks: Sequence[Mapping[str, Any]]) -> Iterator[dict[str, Any]]:
+def _run_isolated(tasks: Sequence[_Task]) -> Iterator[dict[str, Any]]:
     """Re-run points suspected of killing their worker, one at a time in one process."""
     pool = None
     try:
@@ -554,30 +558,39 @@ def _run_isolated(tasks: Sequence[Mapping[str, Any]]) -> Iterator[dict[str, Any]
             else:
                 row = _future_row(fut, task)
             yield row
+    except BaseException:
+        if pool is not None:
+            _stop(pool)
+            pool = None
+        raise
     finally:
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _iter_dask(tasks: Sequence[Mapping[str, Any]], workers: int, scheduler
-               ) -> Iterator[dict[str, Any]]:
+def _dask_client(scheduler, workers: int):
+    """``(client, own)``: a client of ``scheduler`` (or of a new local cluster)."""
     try:
-        from distributed import Client, as_completed
-        from distributed.client import FutureCancelledError
-        from distributed.scheduler import KilledWorker
+        from distributed import Client
     except ImportError as err:  # pragma: no cover - depends on the installation
-        raise LmiGimcError("executor='dask' needs dask.distributed: pip install "
-                           "'dask[distributed]'") from err
-    own = not isinstance(scheduler, Client)
-    if own:
-        try:
-            client = Client(scheduler) if scheduler is not None else Client(
-                n_workers=workers, threads_per_worker=1, dashboard_address=":0")
-        except (OSError, TimeoutError, ValueError) as err:
-            raise LmiGimcError(f"cannot connect to the Dask scheduler {scheduler!r}: "
-                               f"{err}") from err
-    else:
-        client = scheduler
+        raise OptionError("executor='dask' needs dask.distributed: pip install "
+                          "'dask[distributed]'") from err
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    try:
+        client = Client(scheduler) if scheduler is not None else Client(
+            n_workers=workers, threads_per_worker=1, dashboard_address=":0")
+    except (OSError, TimeoutError, ValueError) as err:
+        raise OptionError(f"cannot connect to the Dask scheduler {scheduler!r}: "
+                          f"{err}") from err
+    return client, True
+
+
+def _iter_dask(tasks: Sequence[_Task], workers: int, scheduler) -> Iterator[dict[str, Any]]:
+    from distributed import as_completed
+    from distributed.scheduler import KilledWorker
+
+    client, own = _dask_client(scheduler, workers)
     futures = {}
     try:
         for task in tasks:
@@ -588,11 +601,9 @@ def _iter_dask(tasks: Sequence[Mapping[str, Any]], workers: int, scheduler
                 row = fut.result()
             except KilledWorker:
                 row = _crash_row(task, "dask worker killed, the scheduler gave up")
-            except (FutureCancelledError, Exception) as err:  # noqa: BLE001 - a row, not a stop
-                row = _empty_row(task)
-                row["status"] = "failed"
-                row["reason"] = f"dask could not run the point: {type(err).__name__}: " \
-                                f"{one_line(err)}"
+            except Exception as err:  # noqa: BLE001 - cancelled or failed: a row, not a stop
+                row = _failed_row(task, f"dask could not run the point: "
+                                  f"{public_name(type(err))}: {one_line(err)}")
             yield row
     finally:
         if futures:
@@ -601,7 +612,7 @@ def _iter_dask(tasks: Sequence[Mapping[str, Any]], workers: int, scheduler
             client.close()
 
 
-_EXECUTORS: dict[str, Callable[..., Iterator[dict[str, Any]]]] = {
+_EXECUTORS: Mapping[str, Callable[..., Iterator[dict[str, Any]]]] = {
     "serial": _iter_serial, "local": _iter_local, "dask": _iter_dask,
 }
 
@@ -665,7 +676,7 @@ class _CsvJournal:
         reader = csv.reader(io.StringIO(raw.decode("utf-8"), newline=""))
         header = next(reader)
         if header != self.columns:
-            raise LmiGimcError(
+            raise OptionError(
                 f"{self.path}: the file holds results with columns {header}, this sweep "
                 f"writes {self.columns} (another sweep's parameters?); use another file")
         rows = []
@@ -704,8 +715,8 @@ def _parquet_engine() -> str:
             return name
         except ImportError:
             continue
-    raise LmiGimcError("writing .parquet results needs pyarrow (pip install pyarrow) or "
-                       "fastparquet; or give a .csv file")
+    raise OptionError("writing .parquet results needs pyarrow (pip install pyarrow) or "
+                      "fastparquet; or give a .csv file")
 
 
 def _out_paths(out) -> tuple[Path | None, Path | None]:
@@ -719,7 +730,7 @@ def _out_paths(out) -> tuple[Path | None, Path | None]:
     if suffix in (".parquet", ".pq"):
         _parquet_engine()
         return path.with_name(path.name + ".partial.csv"), path
-    raise LmiGimcError(f"results file {str(path)!r}: use a .csv or .parquet file")
+    raise OptionError(f"results file {str(path)!r}: use a .csv or .parquet file")
 
 
 def _parquet_rows(path: Path, columns: Sequence[str]) -> list[dict[str, Any]]:
@@ -730,10 +741,10 @@ def _parquet_rows(path: Path, columns: Sequence[str]) -> list[dict[str, Any]]:
     try:
         df = pd.read_parquet(path, engine=_parquet_engine())
     except Exception as err:  # noqa: BLE001 - any reader failure is a bad results file
-        raise LmiGimcError(f"{path}: cannot read the results file: {err}") from err
+        raise OptionError(f"{path}: cannot read the results file: {err}") from err
     if list(df.columns) != list(columns):
-        raise LmiGimcError(f"{path}: the file holds results with columns {list(df.columns)}, "
-                           f"this sweep writes {list(columns)}; use another file")
+        raise OptionError(f"{path}: the file holds results with columns {list(df.columns)}, "
+                          f"this sweep writes {list(columns)}; use another file")
     return [{c: _from_pandas(v) for c, v in rec.items()} for rec in df.to_dict("records")]
 
 
@@ -759,11 +770,11 @@ def read_results(path, param_names: Sequence[str] | None = None):
     path = Path(path)
     if path.suffix.lower() == ".csv":
         if not path.exists():
-            raise LmiGimcError(f"{path}: no such results file")
+            raise OptionError(f"{path}: no such results file")
         with open(path, newline="", encoding="utf-8") as fh:
             header = next(csv.reader(fh), None)
         if not header or "point" not in header or "method" not in header:
-            raise LmiGimcError(f"{path}: not a results file of run_sweep")
+            raise OptionError(f"{path}: not a results file of run_sweep")
         names = header[header.index("point") + 1:header.index("method")]
         names = list(param_names or names)
         journal = _CsvJournal(path, _columns(names))
@@ -804,6 +815,167 @@ def _frame(rows: Sequence[Mapping[str, Any]], param_names: Sequence[str]):
 # --------------------------------------------------------------------------------------
 # the sweep
 # --------------------------------------------------------------------------------------
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) stopped :func:`run_sweep`; the worker processes are ended.
+
+    ``table`` holds the rows finished before the interruption (the table ``run_sweep``
+    returns, for those rows); with ``out=`` they are on disk too, and running the same sweep
+    again computes only the missing rows. A :class:`KeyboardInterrupt`, so a script stops
+    as on any Ctrl-C unless it catches this.
+    """
+
+    def __init__(self, table, out=None):
+        self.table = table
+        self.out = out
+        where = f", kept in {out} (run again to resume)" if out is not None else ""
+        super().__init__(f"sweep interrupted: {len(table)} rows finished{where}")
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """Every (point, method) of a sweep by key, in table order: the point index and
+    parameters of each, the task of a valid point, the row of an invalid one."""
+
+    names: tuple[str, ...]
+    methods: tuple[str, ...]
+    order: tuple[str, ...]
+    slots: Mapping[str, tuple[int, Mapping[str, float]]]
+    tasks: Mapping[str, _Task]
+    invalid: Mapping[str, dict[str, Any]]
+
+
+def _check_arguments(problem, executor: str, methods: Sequence[str],
+                     options: Mapping[str, Mapping[str, Any]] | None, workers
+                     ) -> tuple[tuple[str, ...], dict[str, dict[str, Any]], int]:
+    """Validated ``(methods, options, workers)``; :class:`OptionError` otherwise."""
+    if not isinstance(problem, Problem):
+        raise OptionError(f"run_sweep needs a Problem, got {type(problem).__name__}")
+    if executor not in EXECUTORS:
+        raise OptionError(f"unknown executor {executor!r}; choose one of {list(EXECUTORS)}")
+    methods = tuple(dict.fromkeys(methods))
+    if not methods:
+        raise OptionError("no method to run")
+    for m in methods:
+        synthesis_function(m)
+    options = {m: dict(v) for m, v in (options or {}).items()}
+    extra = sorted(set(options) - set(methods))
+    if extra:
+        raise OptionError(f"options given for method(s) {extra} that are not run")
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if not (isinstance(workers, int) and workers >= 1):
+        raise OptionError(f"workers must be an integer >= 1, got {workers!r}")
+    return methods, options, workers
+
+
+def _plan(problem: Problem, axes, methods: tuple[str, ...],
+          options: Mapping[str, Mapping[str, Any]], form: str | None, analyse: bool) -> _Plan:
+    axes = _as_axes(problem.sweep if axes is None else axes)
+    base = dataclasses.replace(problem, sweep=())
+    base_data = base.to_dict()
+    order: list[str] = []
+    slots: dict[str, tuple[int, Mapping[str, float]]] = {}
+    tasks: dict[str, _Task] = {}
+    invalid: dict[str, dict[str, Any]] = {}
+    for index, params in enumerate(sweep_points(problem, axes)):
+        try:
+            sub, error = base.with_params(params), None
+            data = sub.to_dict()
+        except ProblemError as err:
+            sub, data, error = None, {**base_data, "invalid_point": True}, err
+        for m in methods:
+            opts = options.get(m, {})
+            key = point_key(data, params, m, opts, form, analyse=analyse)
+            if key in slots:
+                continue  # the same computation twice in one sweep: keep the first
+            order.append(key)
+            slots[key] = (index, params)
+            if sub is not None:
+                tasks[key] = _Task(key, index, params, m, sub, form, opts, bool(analyse))
+            else:
+                row = _empty_row(key, index, params, m)
+                row.update(status="failed", total_time=0.0,
+                           reason=f"invalid problem at this point: {one_line(error)}")
+                invalid[key] = row
+    return _Plan(tuple(a.param for a in axes), methods, tuple(order), slots, tasks, invalid)
+
+
+def _rows_on_disk(journal: _CsvJournal | None, parquet_path: Path | None,
+                  columns: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """The rows of the results file by key (a later line wins: a retried point)."""
+    rows: dict[str, dict[str, Any]] = {}
+    if parquet_path is not None:
+        rows.update((str(r["key"]), r) for r in _parquet_rows(parquet_path, columns))
+    if journal is not None:
+        rows.update((r["key"], {c: _parse_cell(c, v) for c, v in r.items()})
+                    for r in journal.read())
+    return rows
+
+
+def _resume(plan: _Plan, on_disk: Mapping[str, dict[str, Any]], retry_failed: bool
+            ) -> tuple[dict[str, dict[str, Any]], list[dict[str, Any]], list[_Task]]:
+    """``(rows of the plan already on disk, rows of invalid points to record, tasks to
+    run)``; with ``retry_failed`` a failed row on disk counts as not done."""
+    done = {k: r for k, r in on_disk.items()
+            if not (retry_failed and r.get("status") == "failed")}
+    results = {k: done[k] for k in plan.order if k in done}
+    invalid = [plan.invalid[k] for k in plan.order if k in plan.invalid and k not in results]
+    todo = [plan.tasks[k] for k in plan.order if k in plan.tasks and k not in results]
+    return results, invalid, todo
+
+
+class _Sink:
+    """Where finished rows go, in this order: the journal, the results, the progress
+    bar and the caller's ``on_row``."""
+
+    def __init__(self, journal: _CsvJournal | None, results: dict[str, dict[str, Any]],
+                 total: int, progress: bool, on_row: Callable[[dict[str, Any]], None] | None):
+        self.journal = journal
+        self.results = results
+        self.on_row = on_row
+        self.computed = 0
+        self.bar = _progress_bar(total, progress)
+
+    def add(self, row: dict[str, Any]) -> None:
+        if self.journal is not None:
+            self.journal.append(row)
+        self.results[row["key"]] = row
+        self.computed += 1
+        self.bar.update(1)
+        if self.on_row is not None:
+            self.on_row(dict(row))
+
+    def run(self, rows: Iterator[dict[str, Any]]) -> None:
+        try:
+            for row in rows:
+                self.add(row)
+        finally:
+            close = getattr(rows, "close", None)
+            if close is not None:
+                close()
+
+    def close(self) -> None:
+        self.bar.close()
+        if self.journal is not None:
+            self.journal.close()
+
+
+def _table(plan: _Plan, results: Mapping[str, Mapping[str, Any]]):
+    """The rows of ``results`` that belong to the plan, in its order; the point index and
+    values are the plan's (a resumed row may come from a sweep that numbered its points
+    differently)."""
+    final = []
+    for key in plan.order:
+        if key in results:
+            index, params = plan.slots[key]
+            final.append({**results[key], "point": index, **params})
+    df = _frame(final, plan.names)
+    rank = {m: i for i, m in enumerate(plan.methods)}
+    return (df.assign(_m=df["method"].map(rank))
+              .sort_values(["point", "_m"], kind="stable").drop(columns="_m")
+              .reset_index(drop=True))
+
+
 def _progress_bar(total: int, enabled: bool):
     from tqdm import tqdm
 
@@ -823,13 +995,13 @@ def run_sweep(problem: Problem, axes: Sequence[SweepAxis | str] | None = None,
     Parameters
     ----------
     problem : Problem
-        The nominal problem; each point is ``problem.with_params(point)``.
+        The nominal problem; each point is ``problem.with_params(point)``, designed by
+        :func:`lmi_gimc.design_problem` (its ``[design]`` table applies).
     axes : sequence of SweepAxis or ``"NAME=VALUES"`` strings, optional
         Default ``problem.sweep``. No axes: one point, the problem itself.
     methods : sequence of str
-        Names from :data:`lmi_gimc.synthesis.METHODS`, or ``"package.module:function"`` for
-        a synthesis function with the signature of :func:`lmi_gimc.hinfsyn` returning a
-        :class:`~lmi_gimc.synthesis.Design` (importable in the workers).
+        Names from :data:`lmi_gimc.synthesis.METHODS`, or ``"package.module:function"``
+        (:func:`lmi_gimc.gimc_design.synthesis_function`, importable in the workers).
     out : str or path, optional
         ``.csv`` (or ``.parquet``) results file, written as rows finish and read to resume.
     executor : {"local", "dask", "serial"}
@@ -843,155 +1015,52 @@ def run_sweep(problem: Problem, axes: Sequence[SweepAxis | str] | None = None,
     form : {"open", "closed"} or None
         GIMC Q-design form (default from the problem, else ``"open"``).
     options : dict of method to dict, optional
-        Keyword options of each method (plain data: they enter the row keys), e.g.
-        ``{"lmi": {"backoff": 0.02}}``.
+        Keyword options of each method (plain data: they enter the row keys).
     retry_failed : bool
         Recompute rows of the file whose status is ``"failed"`` (default: keep them).
     analyse : bool
-        Analyse each GIMC loop (disturbance rejection, robust stability, time responses);
-        ``False`` leaves those columns NaN: a γ-only sweep (synthesis and verification).
+        ``False`` leaves the GIMC analysis columns NaN: a γ-only sweep.
     on_row : callable, optional
-        Called in this process with each newly computed row (a dict) once it is on disk;
-        an exception it raises stops the sweep (the rows so far are kept).
+        Called with each newly computed row (a dict) once it is on disk; an exception it
+        raises stops the sweep (the rows so far are kept).
 
     Returns
     -------
     pandas.DataFrame
         Columns ``point``, one per swept parameter, then :data:`RESULT_COLUMNS`; one row per
-        (point, method), sorted by point and by the order of ``methods``.
-        ``df.attrs["computed"]`` and ``df.attrs["resumed"]`` count the rows computed now
-        and taken from ``out``.
+        (point, method), sorted by point and by the order of ``methods``; ``df.attrs``
+        counts the rows ``"computed"`` now and ``"resumed"`` from ``out``.
 
     Raises
     ------
     ProblemError
         Bad axes (unknown parameter, repeated axis).
-    LmiGimcError
+    OptionError
         Unknown method or executor, a results file of another sweep, an unreachable Dask
         scheduler. Failures of single points never raise: they are rows.
+    SweepInterrupted
+        Ctrl-C; it holds the rows finished so far.
     """
-    if not isinstance(problem, Problem):
-        raise LmiGimcError(f"run_sweep needs a Problem, got {type(problem).__name__}")
-    if executor not in EXECUTORS:
-        raise LmiGimcError(f"unknown executor {executor!r}; choose one of {list(EXECUTORS)}")
-    methods = list(dict.fromkeys(methods))
-    if not methods:
-        raise LmiGimcError("no method to run")
-    for m in methods:
-        _resolve_method(m)
-    options = {m: dict(v) for m, v in (options or {}).items()}
-    extra = sorted(set(options) - set(methods))
-    if extra:
-        raise LmiGimcError(f"options given for method(s) {extra} that are not run")
-    if workers is None:
-        workers = os.cpu_count() or 1
-    if not (isinstance(workers, int) and workers >= 1):
-        raise LmiGimcError(f"workers must be an integer >= 1, got {workers!r}")
-    axes = _as_axes(problem.sweep if axes is None else axes)
-    names = [a.param for a in axes]
-    points = sweep_points(problem, axes)
+    methods, options, workers = _check_arguments(problem, executor, methods, options, workers)
+    plan = _plan(problem, axes, methods, options, form, analyse)
     journal_path, parquet_path = _out_paths(out)
-    columns = _columns(names)
-
-    # every (point, method): its key, and the task or the row of an invalid point
-    base = dataclasses.replace(problem, sweep=())
-    base_data = base.to_dict()
-    order: list[str] = []
-    task_of: dict[str, dict[str, Any]] = {}
-    tasks: dict[str, dict[str, Any]] = {}
-    invalid: dict[str, dict[str, Any]] = {}
-    for index, params in enumerate(points):
-        try:
-            sub = base.with_params(params)
-            data, error = sub.to_dict(), None
-        except ProblemError as err:
-            data, error = {**base_data, "invalid_point": True}, err
-        for m in methods:
-            opts = options.get(m, {})
-            key = point_key(data, params, m, opts, form, analyse=analyse)
-            if key in tasks or key in invalid:
-                continue  # the same computation twice in one sweep: keep the first
-            order.append(key)
-            task = {"key": key, "point": index, "params": params, "method": m,
-                    "problem": data, "path": problem.path, "form": form, "options": opts,
-                    "analyse": bool(analyse)}
-            task_of[key] = task
-            if error is None:
-                tasks[key] = task
-            else:
-                row = _empty_row(task)
-                row["status"] = "failed"
-                row["reason"] = f"invalid problem at this point: {one_line(error)}"
-                row["total_time"] = 0.0
-                invalid[key] = row
-
-    # rows already on disk
-    journal = None if journal_path is None else _CsvJournal(journal_path, columns)
-    on_disk: dict[str, dict[str, Any]] = {}
-    if parquet_path is not None:
-        for r in _parquet_rows(parquet_path, columns):
-            on_disk[str(r["key"])] = r
-    if journal is not None:
-        for r in journal.read():  # later lines win (a retried point)
-            on_disk[r["key"]] = {c: _parse_cell(c, v) for c, v in r.items()}
-    done = on_disk
-    if retry_failed:
-        done = {k: r for k, r in on_disk.items() if r.get("status") != "failed"}
-    results: dict[str, dict[str, Any]] = {}
-    resumed = 0
-    for key in order:
-        if key in done:
-            results[key] = done[key]
-            resumed += 1
-    todo_invalid = [invalid[k] for k in order if k in invalid and k not in results]
-    todo = [tasks[k] for k in order if k in tasks and k not in results]
-
-    bar = _progress_bar(len(todo) + len(todo_invalid), progress)
-    computed = 0
-
-    def record(row: dict[str, Any]) -> None:
-        nonlocal computed
-        if journal is not None:
-            journal.append(row)
-        results[row["key"]] = row
-        computed += 1
-        bar.update(1)
-        if on_row is not None:
-            on_row(dict(row))
-
+    journal = None if journal_path is None else _CsvJournal(journal_path, _columns(plan.names))
+    on_disk = _rows_on_disk(journal, parquet_path, _columns(plan.names))
+    results, invalid, todo = _resume(plan, on_disk, retry_failed)
+    resumed = len(results)
+    sink = _Sink(journal, results, len(invalid) + len(todo), progress, on_row)
     try:
-        for row in todo_invalid:
-            record(row)
+        sink.run(iter(invalid))
         if todo:
-            run = _EXECUTORS[executor]
-            rows = run(todo, min(workers, len(todo)), scheduler)
-            try:
-                for row in rows:
-                    record(row)
-            finally:
-                rows.close()
+            sink.run(_EXECUTORS[executor](todo, min(workers, len(todo)), scheduler))
+    except KeyboardInterrupt:
+        raise SweepInterrupted(_table(plan, results), out) from None
     finally:
-        bar.close()
-        if journal is not None:
-            journal.close()
-
-    # the table of this sweep, in a fixed order; the point index and values are this
-    # sweep's (a resumed row may come from a sweep that numbered its points differently)
-    final = []
-    for key in order:
-        row = dict(results[key])
-        task = task_of[key]
-        row.update(point=task["point"], **task["params"])
-        final.append(row)
-    df = _frame(final, names)
-    rank = {m: i for i, m in enumerate(methods)}
-    df = (df.assign(_m=df["method"].map(rank))
-            .sort_values(["point", "_m"], kind="stable").drop(columns="_m")
-            .reset_index(drop=True))
-    df.attrs["computed"] = computed
-    df.attrs["resumed"] = resumed
+        sink.close()
+    df = _table(plan, results)
+    df.attrs.update(computed=sink.computed, resumed=resumed)
     if parquet_path is not None:
-        _write_parquet(parquet_path, journal_path, on_disk, results, names)
+        _write_parquet(parquet_path, journal_path, on_disk, results, plan.names)
     return df
 
 
@@ -1004,3 +1073,4 @@ def _write_parquet(path: Path, journal_path: Path, on_disk, results, names) -> N
     df.to_parquet(tmp, engine=_parquet_engine(), index=False)
     os.replace(tmp, path)
     journal_path.unlink(missing_ok=True)
+

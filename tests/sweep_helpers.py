@@ -5,6 +5,7 @@ workers inherit the parent's ``sys.path``)."""
 from __future__ import annotations
 
 import os
+import time
 
 import numpy as np
 
@@ -20,4 +21,18 @@ def crash_on_large_w1(P, nmeas, ncon, **options):
     feedthrough exceeds :data:`CRASH_ABOVE`; otherwise the Riccati design."""
     if np.max(np.abs(P.D)) > CRASH_ABOVE:
         os._exit(3)
+    return hinfsyn(P, nmeas, ncon, method="riccati", **options)
+
+
+
+#: Seconds :func:`slow_on_large_w1` waits at a large W1 (far longer than the test that
+#: interrupts it takes to send the interrupt).
+SLOW_SECONDS = 60.0
+
+
+def slow_on_large_w1(P, nmeas, ncon, **options):
+    """The Riccati design, after :data:`SLOW_SECONDS` of sleep where the plant's feedthrough
+    exceeds :data:`CRASH_ABOVE` (a stand-in for one long point among quick ones)."""
+    if np.max(np.abs(P.D)) > CRASH_ABOVE:
+        time.sleep(SLOW_SECONDS)
     return hinfsyn(P, nmeas, ncon, method="riccati", **options)

@@ -12,8 +12,8 @@ from lmi_gimc.gimc import GimcLoop, disturbance_rejection_db, robust_stability
 from lmi_gimc.simulate import sample_perturbed_plants
 
 W = np.logspace(-3, 4, 500)
-# Realisations of the same map agree to rounding; 1e-9 (relative to the largest value)
-# is the bound the issue asks for and leaves ~4 orders of margin over what we observe.
+# Realisations of the same map agree to rounding; 1e-9 relative to the largest value leaves
+# several orders of magnitude over double-precision rounding on these small loops.
 RTOL = 1e-9
 Q_TEST = ct.ss(ct.tf([2.0, 3.0], [1.0, 5.0, 6.0]))
 S0 = ct.feedback(1, K0 * G_N)

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from conftest import G_N, K0
 
-from lmi_gimc import frequency_response
+from lmi_gimc import LinearSystemError, LmiGimcError, frequency_response
+from lmi_gimc.errors import OptionError
 from lmi_gimc.gimc import GimcLoop
 from lmi_gimc.problem import Scenario
 from lmi_gimc.simulate import monte_carlo, sample_perturbed_plants, simulate
@@ -64,6 +65,22 @@ def test_sampled_plants_respect_bound():
         assert rel.max() <= p.delta_norm * (1 + 1e-9)
         assert rel.max() >= p.delta_norm * (1 - 1e-3)
         assert p.delta_norm < 0.5
+
+
+@pytest.mark.parametrize("kwargs, error, fragment", [
+    ({"G_N": ct.tf([[[1.0]], [[1.0]]], [[[1.0, 1.0]], [[1.0, 2.0]]])}, LinearSystemError,
+     "SISO plants; G_N is 2x1"),
+    ({"n": -1}, OptionError, "n must be"),
+    ({"bound": 0.0}, OptionError, "bound must be"),
+    ({"kinds": ("gain", "drift")}, OptionError, "kinds must be"),
+    ({"kinds": ()}, OptionError, "kinds must be"),
+])
+def test_sampled_plants_refuse_bad_arguments(kwargs, error, fragment):
+    args = {"G_N": G_N, "n": 3, **kwargs}
+    with pytest.raises(error, match=fragment) as info:
+        sample_perturbed_plants(args.pop("G_N"), args.pop("n"), **args)
+    assert isinstance(info.value, LmiGimcError)
+    assert "SystemError_" not in str(info.value)
 
 
 def test_monte_carlo_counts(pi):
@@ -127,8 +144,8 @@ def test_step_responses_match_control(seed):
 
 
 def test_step_responses_picosecond_grid_is_not_uniform():
-    # a nonuniform grid whose spacings are all below 1e-12 s (an absolute uniformity floor
-    # once simulated it with the mean step); closed form 1 − exp(−1e12 t)
+    # a nonuniform grid whose spacings are all below 1e-12 s (an absolute uniformity
+    # threshold would take it for uniform and use the mean step); closed form 1 − exp(−1e12 t)
     from lmi_gimc.systems import step_responses
 
     t = np.array([0.0, 1e-13, 2e-13, 1e-12])
@@ -151,7 +168,7 @@ def test_step_responses_discrete_and_static():
     static = step_responses(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((3, 0)), D, 0,
                             [0.0, 1.0])
     assert np.array_equal(static, np.broadcast_to(D, (2, 3, 2)))
-    with pytest.raises(Exception, match="multiples of dt"):
+    with pytest.raises(LinearSystemError, match="multiples of dt"):
         step_responses(A, B, C, D, 0.1, [0.05])
-    with pytest.raises(Exception, match="nondecreasing"):
+    with pytest.raises(LinearSystemError, match="nondecreasing"):
         step_responses(A, B, C, D, 0, [1.0, 0.5])

@@ -29,10 +29,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # geomspace/linspace rounding: a few ulps
 SPACING_RTOL = 1e-12
-# Executors run the same code on the same plain data; the workers run single-threaded BLAS
-# and we observe bit-identical results. The tolerance only covers a BLAS that reorders
-# floating-point reductions in the (multi-threaded) parent: rounding-level differences that
-# the bisection of hinf_norm (tol 1e-10) could turn into at most ~1e-10 relative.
+# Executors run the same code on the same plain data, the workers with single-threaded BLAS.
+# The tolerance covers a BLAS that reorders floating-point reductions in the (multi-threaded)
+# parent: rounding-level differences that the bisection of hinf_norm (tol 1e-10) turns into
+# at most ~1e-10 relative.
 EXECUTOR_RTOL = 1e-9
 # A controller pole depends on the design level, which the Riccati search fixes to
 # gtol = 1e-9: rounding differences that move one test decision move the level by up to
@@ -49,7 +49,7 @@ def seed():
 
 @pytest.fixture(scope="module")
 def regular(seed):
-    # W2 = 0.1: a regular problem, the Riccati design takes ~0.05 s
+    # W2 = 0.1: a regular problem, designed fast by the Riccati method
     return seed.with_params({"W2.constant": 0.1})
 
 
@@ -186,7 +186,7 @@ def test_failing_points_are_recorded_and_the_sweep_goes_on(seed, regular):
     assert list(df["method"]) == ["riccati", "youla"]
     assert df.loc[0, "status"] == "not applicable" and "D12" in df.loc[0, "reason"]
     assert df.loc[1, "status"] == "ok"
-    # a method error inside the worker: an explicit γ below the optimum (~0.875)
+    # a method error inside the worker: an explicit γ below the optimum (about 0.875)
     df = run_sweep(regular, [], ("riccati",), executor="serial",
                    options={"riccati": {"gamma": 0.5}})
     assert df.loc[0, "status"] == "failed"
