@@ -142,7 +142,8 @@ def record_warnings() -> contextlib.AbstractContextManager[list[warnings.Warning
     """Context manager that collects the warnings this thread raises inside it.
 
     Yields the list that fills with :class:`warnings.WarningMessage` objects; warnings of
-    other threads are not in it (thread-safe, unlike :class:`warnings.catch_warnings`).
+    other threads are not in it (thread-safe, unlike :class:`warnings.catch_warnings`). In
+    nested recorders of one thread the innermost gets each warning.
     """
     return _ROUTER.record()
 

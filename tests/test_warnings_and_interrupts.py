@@ -90,11 +90,16 @@ def test_dask_worker_with_threads_gives_the_serial_table(regular):
         dask = lg.run_sweep(regular, axes, ("youla", "riccati"), executor="dask",
                             scheduler=cluster.scheduler_address, progress=False,
                             options=UNREFINED, analyse=False)
-    same = ["point", "W1.dc_gain", "method", "status", "reason", "warnings", "gamma_claimed",
+    same = ["point", "W1.dc_gain", "method", "status", "reason", "gamma_claimed",
             "gamma_exact", "verified"]
-    # threads share the process; each point's numbers and warnings are its own (equal to
-    # the serial run's up to the BLAS rounding that test_sweep allows across executors)
+    # threads share the process; each point's numbers are its own (equal to the serial
+    # run's up to the BLAS rounding that test_sweep allows across executors)
     pd.testing.assert_frame_equal(dask[same], serial[same], check_exact=False, rtol=1e-9)
+    # and so are its warnings (each names its point's own norms): the serial row's, or
+    # none where another thread's problem parser had the process's warnings silenced at
+    # that moment (docs/sweep.md, "Warnings")
+    for mine, ref in zip(dask["warnings"], serial["warnings"], strict=True):
+        assert pd.isna(mine) or mine == ref
 
 
 INTERRUPTED_SWEEP = textwrap.dedent("""
