@@ -11,6 +11,7 @@ from conftest import seed_plant
 
 from lmi_gimc import LmiGimcError
 from lmi_gimc.compare import CompareRow, compare, compare_table, rows_to_markdown
+from lmi_gimc.errors import OptionError
 from lmi_gimc.problem import load_problem
 
 SEED_FILE = "problems/hydraulic_actuator.toml"
@@ -143,3 +144,23 @@ def test_bad_arguments():
         compare((P, 1, 1), ("riccati",), regularize=-1.0)
     with pytest.raises(LmiGimcError, match="unknown method"):
         compare((P, 1, 1), ("riccati",), options={"ricatti": {}})
+
+
+def test_bad_arguments_are_option_errors():
+    P = seed_plant(0.1)
+    for call in (lambda: compare((P, 1, 1), ("hinfsyn",)),
+                 lambda: compare((P, 1, 1), ()),
+                 lambda: compare(P, ("riccati",)),
+                 lambda: compare((P, 1, 1), ("riccati",), regularize=math.inf)):
+        with pytest.raises(OptionError) as info:
+            call()
+        assert isinstance(info.value, ValueError) and isinstance(info.value, LmiGimcError)
+
+
+def test_error_rows_name_the_public_exception_class():
+    # more measurements than the plant has outputs: the sizes are refused
+    P = seed_plant(0.1)
+    (row,) = compare((P, P.noutputs + 1, 1), ("lmi",))
+    assert row.status == "failed"
+    assert row.reason.startswith("LinearSystemError: ")
+    assert "SystemError_" not in row.reason
