@@ -28,7 +28,7 @@ from .systems import as_statespace, is_continuous
 __all__ = ["hinf_norm", "sigma_max"]
 
 _MAX_ITER = 100
-_SCREEN_KEEP = 48  # more near-maximal screened candidates (a plateau): evaluate them all
+_SCREEN_KEEP = 48  # screened candidates evaluated exactly
 
 
 def sigma_max(A, B, C, D, omega) -> np.ndarray:
@@ -184,20 +184,21 @@ def _balanced(A, B, C):
 
 def _start(A, B, C, D, lam, smax) -> tuple[float, float]:
     """Lower bound ``(σ̄, ω)`` from ω = 0, ∞, the pole frequencies and a sweep over the
-    pole magnitudes, screened through the Schur form; the candidates within 1e-6 of the
-    screened maximum are evaluated exactly, so the bound is an attained value of σ̄."""
+    pole magnitudes (and around each pole), screened through the Schur form; the
+    :data:`_SCREEN_KEEP` best screened candidates are evaluated exactly, so the bound is
+    an attained value of σ̄."""
     mags = np.abs(lam)
     mags = mags[np.isfinite(mags) & (mags > 0)]
     sweep = (np.logspace(np.log10(mags.min()) - 2, np.log10(mags.max()) + 2, 160)
              if mags.size else np.zeros(0))
-    cand = np.concatenate([[0.0], np.abs(lam), np.abs(lam.imag), sweep])
+    near = (mags[:, None] * np.logspace(-0.5, 0.5, 9)[None, :]).ravel()  # around each pole
+    cand = np.concatenate([[0.0], np.abs(lam), np.abs(lam.imag), sweep, near])
     cand = np.unique(cand[np.isfinite(cand)])
     close = np.arange(cand.size)
     if A.shape[0] > 1:
         sv = _screen(A, B, C, D, cand)
-        top = np.nonzero(sv >= (1.0 - 1e-6) * np.max(sv))[0]
-        if np.isfinite(np.max(sv)) and top.size <= _SCREEN_KEEP:
-            close = top
+        if np.isfinite(np.max(sv)) and cand.size > _SCREEN_KEEP:
+            close = np.argsort(sv)[-_SCREEN_KEEP:]  # the screen errs: keep the best few
     vals = smax(cand[close])
     k = int(np.argmax(vals))
     gamma_lb, w_peak = float(vals[k]), float(cand[close[k]])

@@ -249,8 +249,9 @@ class ReportFigures:
 
 
 def _magnitude_grid(result, f: Implementability) -> np.ndarray:
-    """The analysis grid, extended to ten times the fastest pole of the controller."""
-    top = max(float(result.omega[-1]), 10.0 * f.fastest_pole)
+    """The analysis grid, extended to 1000 times the fastest pole of the controller (where
+    its magnitude has settled on |K(j∞)| even when its fast modes peak well above it)."""
+    top = max(float(result.omega[-1]), 1e3 * f.fastest_pole)
     return np.logspace(np.log10(result.omega[0]), np.log10(top), 1600)
 
 
