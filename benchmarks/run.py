@@ -834,7 +834,7 @@ def summary_section(headline, results, prob_keys, exponents) -> list[str]:
         if gaps:
             lines.append(f"- gap of the exact γ reached to the best γ_opt known, "
                          f"{METHODS[m][0]}: " + "; ".join(gaps) + ".")
-    if "dkpy" in headline:  # the target of the project's issue 3
+    if "dkpy" in headline:
         rs = headline["dkpy"]
         closer = []
         both = []  # ≥ 10× faster and a lower exact γ, by the default lmi or backoff 1e-3

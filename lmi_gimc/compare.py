@@ -38,6 +38,8 @@ __all__ = [
     "CompareRow",
     "compare",
     "compare_table",
+    "lower_bound",
+    "GAP_FLAG",
     "rows_to_markdown",
     "STATUSES",
     "design_status",
@@ -90,6 +92,10 @@ class CompareRow:
         The ε of a regularised row.
     warnings : list of str
         Warnings the method emitted (e.g. inaccurate solver solutions).
+    gap : float
+        ``gamma_exact / lower_bound − 1``: how far the verified norm lies above the best
+        sound lower bound of the optimum among the rows (:func:`lower_bound`; NaN without
+        one). Every controller's norm is at least that bound.
     design : Design or None
         The full result (not part of :meth:`to_dict`).
     """
@@ -112,6 +118,7 @@ class CompareRow:
     total_time: float = math.nan
     regularized: float | None = None
     warnings: list[str] = field(default_factory=list)
+    gap: float = math.nan
     design: Design | None = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict[str, Any]:
@@ -120,7 +127,7 @@ class CompareRow:
         out: dict[str, Any] = {}
         for key in ("method", "base_method", "status", "reason", "gamma_claimed",
                     "gamma_opt_accuracy", "gamma_target", "gamma_exact", "stable", "order",
-                    "fastest_pole"):
+                    "fastest_pole", "gap"):
             out[key] = _json_value(getattr(self, key))
         out["conditions"] = {k: _json_value(v) for k, v in self.conditions.items()}
         for key in (*_TIMES, "total_time", "regularized"):
@@ -223,10 +230,58 @@ def _regularized_row(design, opts: dict, eps: float, strict: bool) -> CompareRow
                                reason=note if row.reason is None else f"{note}; {row.reason}")
 
 
+#: methods whose γ_opt (less its stated accuracy) bounds every controller's norm from below
+_LOWER_BOUND_METHODS = ("lmi", "riccati")
+#: default ``gap_flag`` of :func:`compare`: above the 1 % default backoff of the LMI and
+#: Riccati designs and the 1 % the Youla method aims for
+GAP_FLAG = 0.02
+
+
+def lower_bound(rows: Sequence[CompareRow]) -> tuple[float, str | None]:
+    """The best sound lower bound of the H∞ optimum among ``rows`` and the method that
+    gives it: ``γ_opt − accuracy`` of the verified, unregularised LMI and Riccati rows, or
+    a Youla design's pointwise bound (``info["lower_bound"]``, a bound over every
+    controller, often loose); ``(nan, None)`` without one."""
+    best: tuple[float, str | None] = (math.nan, None)
+    for r in rows:
+        if r.design is None or r.regularized is not None or r.status not in ("ok", "far"):
+            continue
+        found = []
+        if r.base_method in _LOWER_BOUND_METHODS and r.gamma_opt_accuracy is not None:
+            found.append(r.gamma_claimed - r.gamma_opt_accuracy)
+        pointwise = r.design.info.get("lower_bound")
+        if isinstance(pointwise, (int, float)):
+            found.append(float(pointwise))
+        for b in found:
+            if math.isfinite(b) and not b <= best[0]:
+                best = (b, r.base_method)
+    return best
+
+
+def _with_gaps(rows: list[CompareRow], gap_flag: float) -> list[CompareRow]:
+    """Each row's gap to :func:`lower_bound`; a verified row beyond ``gap_flag`` of a γ_opt
+    bound (LMI or Riccati) is ``"far"`` (a pointwise bound alone flags nothing)."""
+    bound, source = lower_bound(rows)
+    if not (math.isfinite(bound) and bound > 0):
+        return rows
+    out = []
+    for r in rows:
+        gap = r.gamma_exact / bound - 1 if math.isfinite(r.gamma_exact) else math.nan
+        r = dataclasses.replace(r, gap=gap)
+        if (r.status == "ok" and r.regularized is None and gap > gap_flag
+                and source in _LOWER_BOUND_METHODS):
+            r = dataclasses.replace(r, status="far", reason=(
+                f"exact norm {r.gamma_exact:.6g} is {100 * gap:.3g} % above the lower bound "
+                f"{bound:.6g} of the optimum from {source} (flagged beyond "
+                f"{100 * gap_flag:g} %)"))
+        out.append(r)
+    return out
+
+
 def compare(problem_or_plant, methods: Sequence[str] = ("lmi", "youla", "riccati"), *,
             form: str | None = None, regularize: float | None = None,
             options: Mapping[str, Mapping[str, Any]] | None = None,
-            strict: bool = False) -> list[CompareRow]:
+            strict: bool = False, gap_flag: float = GAP_FLAG) -> list[CompareRow]:
     """Design with each method and collect the comparable figures.
 
     Parameters
@@ -251,22 +306,29 @@ def compare(problem_or_plant, methods: Sequence[str] = ("lmi", "youla", "riccati
     strict : bool
         Let unexpected (non-:class:`~lmi_gimc.errors.LmiGimcError`) exceptions of a method
         propagate instead of becoming a ``"failed"`` row.
+    gap_flag : float
+        A verified row whose exact norm lies more than this fraction above the best sound
+        lower bound of the optimum (:func:`lower_bound`) gets status ``"far"``.
 
     Returns
     -------
     list of CompareRow
-        One per method (plus the regularised Riccati row when asked for and relevant).
+        One per method (plus the regularised Riccati row when asked for and relevant),
+        each with its ``gap``.
 
     Raises
     ------
     OptionError
-        An unknown method name, a bad ``regularize`` or a bad ``problem_or_plant``.
+        An unknown method name, a bad ``regularize`` or ``gap_flag``, or a bad
+        ``problem_or_plant``.
     ProblemError
         From building the generalized plant of a Problem.
     """
     methods = list(methods)
     options = dict(options or {})
     _check_arguments(methods, regularize, options)
+    if not (isinstance(gap_flag, (int, float)) and gap_flag >= 0):
+        raise OptionError(f"gap_flag must be a number >= 0, got {gap_flag!r}")
     design = _designer(problem_or_plant, form)
     rows: list[CompareRow] = []
     for method in methods:
@@ -276,14 +338,14 @@ def compare(problem_or_plant, methods: Sequence[str] = ("lmi", "youla", "riccati
         rows.append(row)
         if method == "riccati" and regularize is not None and row.status == "not applicable":
             rows.append(_regularized_row(design, opts, float(regularize), strict))
-    return rows
+    return _with_gaps(rows, gap_flag)
 
 
 # --------------------------------------------------------------------------------------
 # tables
 # --------------------------------------------------------------------------------------
 _COLUMNS = ("method", "status", "reason", "gamma_claimed", "gamma_opt_accuracy",
-            "gamma_target", "gamma_exact", "stable", "order", "fastest_pole")
+            "gamma_target", "gamma_exact", "gap", "stable", "order", "fastest_pole")
 
 
 def compare_table(rows: Sequence[CompareRow]):
@@ -332,6 +394,10 @@ def _fmt(x, spec: str = ".6g") -> str:
     return format(x, spec)
 
 
+def _gap_cell(gap: float) -> str:
+    return f"{100 * gap:.2g} %" if math.isfinite(gap) else "—"
+
+
 def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
@@ -342,7 +408,7 @@ def rows_to_markdown(rows: Sequence[CompareRow]) -> str:
     γ values with 6 significant digits, times in milliseconds; ``—`` where a method gives
     no value.
     """
-    head = ["method", "status", "γ claimed", "γ target", "γ exact (verified)", "stable",
+    head = ["method", "status", "γ claimed", "γ target", "γ exact (verified)", "gap", "stable",
             "order", "fastest pole [rad/s]", "conditioning", "compile [ms]", "solve [ms]",
             "verify [ms]", "total [ms]"]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
@@ -358,7 +424,7 @@ def rows_to_markdown(rows: Sequence[CompareRow]) -> str:
             status = f"{status} [{len(notes)}]"
         cond = ", ".join(f"{k}={_fmt(v, '.3g')}" for k, v in r.conditions.items()) or "—"
         cells = [r.method, status, _fmt(r.gamma_claimed), _fmt(r.gamma_target),
-                 _fmt(r.gamma_exact), _fmt(r.stable), _fmt(r.order, "d"),
+                 _fmt(r.gamma_exact), _gap_cell(r.gap), _fmt(r.stable), _fmt(r.order, "d"),
                  _fmt(r.fastest_pole, ".4g"), cond, ms(r.compile_time), ms(r.solve_time),
                  ms(r.verify_time), ms(r.total_time)]
         lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")

@@ -39,8 +39,11 @@ __all__ = [
 #:                      the target (``Design.verified``);
 #: ``"unverified"``     the method returned a controller that fails that check;
 #: ``"not applicable"`` the method's assumptions fail (:class:`AssumptionError`);
-#: ``"failed"``         any other error of the method (solver failure, infeasibility, ...).
-STATUSES = ("ok", "unverified", "not applicable", "failed")
+#: ``"failed"``         any other error of the method (solver failure, infeasibility, ...);
+#: ``"far"``            (:func:`lmi_gimc.compare.compare` only) verified, but its exact norm
+#:                      lies more than the comparison's ``gap_flag`` above the sound lower
+#:                      bound of the optimum.
+STATUSES = ("ok", "unverified", "not applicable", "failed", "far")
 
 
 def one_line(text) -> str:

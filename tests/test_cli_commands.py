@@ -4,8 +4,8 @@ Each command runs in its own process (``python -m lmi_gimc.cli`` with this workt
 PYTHONPATH), so what is checked is what a user sees: the exit code, the output, and never
 a Python traceback -- also for Ctrl-C during a sweep and for a closed output pipe. Options
 are combined so that each (subcommand, option, file) is exercised at least once, the values
-of choice options spread over the files; the Youla designs of the two problems where they
-take half a minute each are skipped unless ``LMI_GIMC_SLOW=1``.
+of choice options spread over the files; the Youla designs of the two MIMO problems (the
+slowest commands) are marked ``slow`` (``-m "not slow"`` leaves them out).
 """
 
 from __future__ import annotations
@@ -39,8 +39,7 @@ FILES = {
     "sp_example_3_8_mimo": {"param": "W2.constant=1.5", "axis": "W2.constant=1,3",
                             "dt": "0.01"},
 }
-SLOW = pytest.mark.skipif(not os.environ.get("LMI_GIMC_SLOW"),
-                          reason="slow (~30 s each): set LMI_GIMC_SLOW=1")
+SLOW = pytest.mark.slow
 
 
 def _env(**extra) -> dict[str, str]:

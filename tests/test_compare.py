@@ -10,7 +10,7 @@ import pytest
 from conftest import seed_plant
 
 from lmi_gimc import LmiGimcError
-from lmi_gimc.compare import CompareRow, compare, compare_table, rows_to_markdown
+from lmi_gimc.compare import CompareRow, compare, compare_table, lower_bound, rows_to_markdown
 from lmi_gimc.errors import OptionError
 from lmi_gimc.problem import load_problem
 
@@ -56,6 +56,8 @@ def test_singular_seed_riccati_not_applicable_and_regularized(seed_problem):
     assert math.isnan(ric.gamma_exact) and ric.design is None
     check_ok_row(reg)
     check_ok_row(you)
+    # only the Youla pointwise bound (loose) is sound here: a gap, but no flag
+    assert you.gap > 0 and lower_bound(rows)[1] == "youla"
     assert reg.regularized == pytest.approx(1e-3)
     assert "regularis" in reg.reason
 
@@ -164,3 +166,28 @@ def test_error_rows_name_the_public_exception_class():
     assert row.status == "failed"
     assert row.reason.startswith("LinearSystemError: ")
     assert "SystemError_" not in row.reason
+
+
+def test_gaps_to_the_sound_lower_bound_and_the_far_flag():
+    P = seed_plant(0.1)
+    rows = compare((P, 1, 1), ("riccati", "lmi", "youla"))
+    bound = max(r.gamma_claimed - r.gamma_opt_accuracy for r in rows[:2])
+    assert lower_bound(rows)[0] == pytest.approx(bound, rel=1e-12)
+    for r in rows:
+        # no verified controller lies below a sound lower bound (VERIFY_RTOL: rounding)
+        assert r.gap == pytest.approx(r.gamma_exact / bound - 1, rel=1e-12)
+        assert r.gap >= -VERIFY_RTOL
+        assert (r.status == "far") == (r.gap > 0.02)
+    assert json.loads(json.dumps(rows[0].to_dict()))["gap"] == pytest.approx(rows[0].gap)
+    assert "| gap |" in rows_to_markdown(rows)
+    flagged = compare((P, 1, 1), ("riccati", "youla"), gap_flag=0.0)
+    for r in flagged:
+        assert r.status == ("far" if r.gap > 0 else "ok")
+        if r.status == "far":
+            assert "above the lower bound" in r.reason
+    assert any(r.status == "far" for r in flagged)  # a 1 % backoff is a gap
+
+
+def test_bad_gap_flag_is_an_option_error():
+    with pytest.raises(OptionError, match="gap_flag"):
+        compare((seed_plant(0.1), 1, 1), ("riccati",), gap_flag=-1)

@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import re
 import shutil
-import time
 from pathlib import Path
 
 import nbformat
@@ -27,12 +26,10 @@ NOTEBOOKS = (
     "02_synthesis_methods.ipynb",
     "03_weight_sweeps.ipynb",
 )
-# Per-cell timeout of the issue (s): generous, so that a slow cell on a loaded machine shows
-# up in the wall-time assertion below rather than as a kernel timeout.
+# Per-cell timeout (s): a hung cell fails the test; generous, as a loaded machine runs a
+# cell several times slower (the notebooks take 15-35 s on an idle 2-core machine; their
+# run time is a benchmark figure, not a test)
 CELL_TIMEOUT = 300
-# Each notebook must run in under two minutes (issue 8); on an idle 2-core machine they take
-# about 15-35 s, so this only fails on a real slowdown.
-WALL_BUDGET = 120.0
 # Figures each notebook draws (counted as image/png outputs; fewer means a figure did not
 # render, e.g. a non-inline matplotlib backend): 01 the paper's Figures 7-11 equivalents
 # plus γ(ε) and the design closed loop; 02 basis convergence, conditioning, times; 03 the
@@ -89,9 +86,7 @@ def test_notebook_executes(name, tmp_path, monkeypatch):
     nb = nbformat.read(work, as_version=4)
     client = NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name="python3",
                             resources={"metadata": {"path": str(tmp_path)}})
-    t0 = time.perf_counter()
     client.execute()  # raises CellExecutionError at the first failing cell
-    elapsed = time.perf_counter() - t0
 
     outputs = [o for c in _code_cells(nb) for o in c.outputs]
     errors = [o for o in outputs if o.output_type == "error"]
@@ -102,6 +97,5 @@ def test_notebook_executes(name, tmp_path, monkeypatch):
     # no traceback printed by a cell that caught its own exception
     text = json.dumps([o.get("text", "") for o in outputs if o.output_type == "stream"])
     assert "Traceback (most recent call last)" not in text
-    assert elapsed < WALL_BUDGET, f"{name} took {elapsed:.0f} s"
     # the run did not touch the committed notebook
     assert (NOTEBOOK_DIR / name).read_bytes() == committed

@@ -76,7 +76,7 @@ REF_SEED_W2 = {
 }
 REF_MIXSENS_W2_01 = 0.8752088614771111
 
-# Agreement required by issue 4: 1e-6 relative in γ. Both sides are far more accurate than
+# Agreement required: 1e-6 relative in γ. Both sides are far more accurate than
 # that here (ours at gtol=1e-8 relative, SB10AD at 1.5e-8 absolute on γ ≈ 0.7–0.9; the
 # observed differences are ~1e-7 relative), so 1e-6 has margin without being loose.
 REL_GAMMA = 1e-6
