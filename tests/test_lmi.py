@@ -36,7 +36,7 @@ from lmi_gimc import (
     mixed_sensitivity_plant,
     partition,
 )
-from lmi_gimc.synthesis import lmi as lmi_mod
+from lmi_gimc.synthesis import conic, verify_controller
 from lmi_gimc.synthesis.lmi import LmiSynthesizer, clear_cache, compiled_lmi, hinfsyn_lmi
 from lmi_gimc.systems import frequency_response, statespace
 
@@ -320,7 +320,7 @@ def test_d22_handled():
     assert np.max(np.linalg.eigvals(np.asarray(CL.A)).real) < 0
     # the same controller on the D22 = 0 plant is a different closed loop (the mapping
     # K = K̃ (I + D22 K̃)^{-1} matters): its norm differs
-    assert abs(d.gamma - lmi_mod.verify_controller(P0, d.controller, 1, 1)["gamma"]) > 1e-3
+    assert abs(d.gamma - verify_controller(P0, d.controller, 1, 1)["gamma"]) > 1e-3
 
 
 # ------------------------------------------------------------------------------------------
@@ -355,7 +355,7 @@ def test_state_scaling_invariance():
     # both controllers are within the backoff on both realisations of the plant
     for K in (d.controller, ds.controller):
         for Q in (P, Ps):
-            v = lmi_mod.verify_controller(Q, K, 1, 1)
+            v = verify_controller(Q, K, 1, 1)
             assert v["stable"]
             assert v["gamma"] <= 1.01 * d.gamma_opt * (1 + 1e-5)
 
@@ -426,9 +426,9 @@ def test_compiled_form_reuses_canonicalisation(interface):
     d2 = syn.solve(P2)
     assert d1.info["interface"] == d2.info["interface"] == interface
     if interface == "cvxpy":
-        assert all(sdp.problem.is_dpp() for sdp in lmi_mod._CACHE.values())
+        assert all(sdp.problem.is_dpp() for sdp in conic.cached_sdps())
     else:  # nothing to canonicalise: the conic data go to Clarabel as they are
-        assert all(isinstance(sdp, lmi_mod._ClarabelSDP) for sdp in lmi_mod._CACHE.values())
+        assert all(isinstance(sdp, conic.ClarabelSDP) for sdp in conic.cached_sdps())
     # structural, not timed (timings belong to benchmarks/): the first solve of the
     # structure canonicalised, the second reused it
     assert not d1.info["canonicalisation_cached"]

@@ -170,7 +170,6 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from collections import OrderedDict
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -196,6 +195,18 @@ from ..systems import (
     partition,
     statespace,
 )
+from .conic import (
+    DEFAULT_SOLVER,
+    DIRECT_CLARABEL,
+    SOLVED,
+    check_solver,
+    get_sdp,
+    sdp_solvers,
+    status_error,
+    unit_objective,
+)
+from .conic import clear_cache as clear_sdp_cache
+from .conic import retry as retry_with
 from .result import Design, verify_controller
 
 __all__ = [
@@ -207,8 +218,6 @@ __all__ = [
     "clear_cache",
 ]
 
-DEFAULT_SOLVER = "CLARABEL"
-_SOLVED = ("optimal", "optimal_inaccurate")
 
 #: Solver options used when the caller gives none. SCS's own defaults (eps 1e-4) are far
 #: too loose for γ to 1e-4; with 1e-8 it is accurate but slow (a first-order method:
@@ -235,416 +244,10 @@ _INNER = 0.05
 _RETRY_OPTIONS: dict[str, Any] = {"max_iter": 1000, "tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7,
                                   "tol_feas": 1e-7}
 
-_INSTALL_HINTS = {
-    "CLARABEL": "pip install clarabel",
-    "SCS": "pip install scs",
-    "MOSEK": "pip install mosek (needs a licence, see mosek.com)",
-    "CVXOPT": "pip install cvxopt",
-    "SDPA": "pip install sdpa-python",
-    "COPT": "pip install coptpy (needs a licence)",
-}
-
-
-# ----------------------------------------------------------------------------------------
-# solvers
-# ----------------------------------------------------------------------------------------
-def sdp_solvers() -> list[str]:
-    """Names of the installed cvxpy solvers that accept semidefinite constraints.
-
-    Determined once per process (cvxpy's ``installed_solvers()`` imports every solver
-    interface, ~5 ms: too slow for every design of a sweep).
-    """
-    return list(_sdp_solvers())
-
-
-@lru_cache(maxsize=1)
-def _sdp_solvers() -> tuple[str, ...]:
-    import cvxpy as cp
-    from cvxpy.reductions.solvers.defines import SOLVER_MAP_CONIC
-
-    out = []
-    for name in cp.installed_solvers():
-        cls = SOLVER_MAP_CONIC.get(name)
-        if cls is None:
-            continue
-        names = {c.__name__ for c in getattr(cls, "SUPPORTED_CONSTRAINTS", [])}
-        if names & {"PSD", "SvecPSD"}:
-            out.append(name)
-    return tuple(out)
-
-
-def _check_solver(solver: str) -> str:
-    name = str(solver).upper()
-    available = sdp_solvers()
-    if name not in available:
-        hint = _INSTALL_HINTS.get(name, f"install the {name} cvxpy interface")
-        raise SolverError(
-            f"solver {solver!r} is not an installed cvxpy SDP solver; installed SDP "
-            f"solvers: {available}",
-            status="unavailable",
-            details={"installed": available},
-            hint=f"solver=one of {available}, or {hint}",
-        )
-    return name
-
-
-def _raw_report(raw: Any) -> dict[str, Any]:
-    """Figures the solver reported (residuals, objectives, iterations), solver-agnostic."""
-    rep: dict[str, Any] = {}
-    if isinstance(raw, dict) and "info" in raw:  # SCS
-        info = raw["info"]
-        for key, name in (("iter", "iterations"), ("pobj", "primal_objective"),
-                          ("dobj", "dual_objective"), ("res_pri", "primal_residual"),
-                          ("res_dual", "dual_residual"), ("gap", "gap"),
-                          ("status", "solver_status")):
-            if key in info:
-                rep[name] = info[key]
-        return rep
-    for attr, name in (("iterations", "iterations"), ("obj_val", "primal_objective"),
-                       ("obj_val_dual", "dual_objective"), ("r_prim", "primal_residual"),
-                       ("r_dual", "dual_residual"), ("status", "solver_status")):
-        if hasattr(raw, attr):
-            val = getattr(raw, attr)
-            rep[name] = str(val) if name == "solver_status" else val
-    return rep
-
-
-# ----------------------------------------------------------------------------------------
-# compiled affine SDPs
-# ----------------------------------------------------------------------------------------
-def _entries(m: int) -> int:
-    """Entries of the data of one cone: ``m > 0`` an m × m PSD block, ``m < 0`` a
-    second-order cone of dimension ``−m``."""
-    return m * m if m > 0 else -m
-
-
-class _AffineSDP:
-    """``minimise x[-1]`` subject to ``G_i(x) = G_i0 + Σ_k x_k G_ik ⪰ 0``, DPP-compiled.
-
-    The data ``G_ik`` (shape ``(m_i², nvar)``) and ``G_i0`` (``m_i²``) are cvxpy
-    Parameters, so a re-solve with new numbers reuses the canonicalisation. A size
-    ``m_i < 0`` is a second-order cone instead: ``G_i(x) = (t, v)`` (vectors of length
-    ``−m_i``) with ``‖v‖ ≤ t``.
-    """
-
-    def __init__(self, sizes: tuple[int, ...], nvar: int):
-        import cvxpy as cp
-
-        self.sizes = sizes
-        self.nvar = nvar
-        self.x = cp.Variable(nvar)
-        self.F = [cp.Parameter((_entries(m), nvar)) for m in sizes]
-        self.f = [cp.Parameter(_entries(m)) for m in sizes]
-        self.constraints = []
-        for m, F, f in zip(sizes, self.F, self.f, strict=True):
-            if m < 0:  # second-order cone (t, v): ‖v‖ ≤ t
-                v = F @ self.x + f
-                self.constraints.append(cp.SOC(v[0], v[1:]))
-                continue
-            M = cp.reshape(F @ self.x + f, (m, m), order="F")
-            self.constraints.append((M + M.T) / 2 >> 0)
-        #: objective vector (``e_last`` unless a solve passes another one)
-        self.q = cp.Parameter(nvar)
-        self.problem = cp.Problem(cp.Minimize(self.q @ self.x), self.constraints)
-        #: solver the canonicalisation (cvxpy's solving chain) was last built for
-        self._prepared_for: str | None = None
-
-    def _prepare(self, solver: str, options: dict[str, Any]) -> float:
-        """Canonicalise for ``solver`` with placeholder data (zeros); return the time (s).
-
-        Every solve then takes cvxpy's cached path (parameter substitution into the
-        compiled map), whether this problem is new or was solved before for another plant:
-        the result is a function of the data alone (``hinfsyn_lmi`` is pure), not of the
-        problem's history nor of which plant happened to trigger the canonicalisation.
-        Re-run when the solver changes (cvxpy rebuilds its chain then).
-        """
-        if self._prepared_for == solver:
-            return 0.0
-        t0 = time.perf_counter()
-        for m, F, f in zip(self.sizes, self.F, self.f, strict=True):
-            f.value = np.zeros(_entries(m))
-            F.value = np.zeros((_entries(m), self.nvar))
-        self.q.value = _unit_objective(self.nvar)
-        self.problem.get_problem_data(solver, enforce_dpp=True, solver_opts=options)
-        self._prepared_for = solver
-        return time.perf_counter() - t0
-
-    def solve(self, data: list[tuple[np.ndarray, np.ndarray]], solver: str,
-              options: dict[str, Any], q: np.ndarray | None = None) -> dict[str, Any]:
-        """Solve with ``data = [(G0 (m, m), Gk (nvar, m, m)), ...]`` and objective ``qᵀx``
-        (default ``x[-1]``); return a result dict (``"duals"``: one matrix per block)."""
-        import cvxpy as cp
-
-        try:
-            t_prep = self._prepare(solver, options)
-        except cp.error.SolverError as err:
-            raise SolverError(
-                f"cvxpy/{solver} could not compile the LMI problem: {err}",
-                status="solver_error", hint="another solver (solver='CLARABEL')") from err
-        except (ValueError, TypeError, OverflowError, AttributeError) as err:
-            raise SolverError(
-                f"cvxpy/{solver} rejected the problem or its options: {err}",
-                status="solver_error", hint="check solver_options") from err
-        for (G0, Gk), m, F, f in zip(data, self.sizes, self.F, self.f, strict=True):
-            k = _entries(m)
-            f.value = np.asarray(G0, dtype=float).reshape(k, order="F")
-            F.value = np.asarray(Gk, dtype=float).reshape(self.nvar, k).T
-        self.q.value = _unit_objective(self.nvar) if q is None else np.asarray(q, dtype=float)
-        # clear what the previous solve left (values are set anew by unpack_results, or
-        # stay None on failure)
-        self.x.value = None
-        t0 = time.perf_counter()
-        try:
-            pdata, chain, inverse = self.problem.get_problem_data(
-                solver, enforce_dpp=True, solver_opts=options)
-            t1 = time.perf_counter()
-            raw = chain.solve_via_data(self.problem, pdata, False, False, options)
-            t2 = time.perf_counter()
-            with warnings.catch_warnings():
-                # "Solution may be inaccurate": the status is handled by the callers
-                warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-                self.problem.unpack_results(raw, chain, inverse)
-        except cp.error.SolverError as err:
-            raise SolverError(
-                f"cvxpy/{solver} failed: {err}", status="solver_error",
-                hint="another solver (solver='SCS' or 'MOSEK'), looser solver_options, or "
-                     "check the plant scaling") from err
-        except (ValueError, TypeError, OverflowError, AttributeError) as err:  # options
-            raise SolverError(
-                f"cvxpy/{solver} rejected the problem or its options: {err}",
-                status="solver_error", hint="check solver_options") from err
-        return {
-            "status": self.problem.status,
-            "x": None if self.x.value is None else np.array(self.x.value, dtype=float),
-            "duals": _cvxpy_duals(self.constraints, self.sizes),
-            "compile_time": t_prep + (t1 - t0),
-            "solve_time": t2 - t1,
-            "report": _raw_report(raw),
-        }
-
-
-#: Clarabel statuses -> cvxpy's status names (the callers use cvxpy's vocabulary)
-_CLARABEL_STATUS = {
-    "Solved": "optimal", "AlmostSolved": "optimal_inaccurate",
-    "PrimalInfeasible": "infeasible", "AlmostPrimalInfeasible": "infeasible_inaccurate",
-    "DualInfeasible": "unbounded", "AlmostDualInfeasible": "unbounded_inaccurate",
-    "MaxIterations": "user_limit", "MaxTime": "user_limit",
-    "NumericalError": "solver_error", "InsufficientProgress": "solver_error",
-}
-
-#: name of the direct Clarabel interface in the solver slot of the internal calls
-DIRECT_CLARABEL = "CLARABEL (direct)"
-
-
-@lru_cache(maxsize=64)
-def _svec_index(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Clarabel's ``PSDTriangleConeT`` vectorisation of an m × m symmetric matrix: the
-    upper triangle column by column, off-diagonal entries scaled by √2. Returned as flat
-    indices of ``(i, j)`` and of ``(j, i)`` (row-major) and the scale, ``svec(M) =
-    scale·(M.flat[ij] + M.flat[ji])/2``."""
-    # the lower triangle row by row, transposed, is the upper triangle column by column
-    lo_rows, lo_cols = np.tril_indices(m)
-    rows, cols = lo_cols, lo_rows
-    scale = np.where(rows == cols, 1.0, math.sqrt(2.0))
-    return rows * m + cols, cols * m + rows, 0.5 * scale
-
-
-#: cvxpy-level option names that are not Clarabel settings (``accept_unknown`` is honoured
-#: by :func:`clarabel_status`, the sparsity pattern by the callers that build the data)
-_NOT_CLARABEL_SETTINGS = ("accept_unknown", "input_sparse_dropzeros", "use_quad_obj")
-
-
-def clarabel_settings(options: dict[str, Any]):
-    """``clarabel.DefaultSettings`` from solver options (quiet unless ``verbose``).
-
-    Raises :class:`SolverError` naming the option for an unknown, read-only, mistyped or
-    out-of-range setting (e.g. ``max_iter=-1``: Clarabel's bindings raise OverflowError).
-    Shared by the LMI and the Youla methods' direct Clarabel interfaces.
-    """
-    import clarabel
-
-    st = clarabel.DefaultSettings()
-    st.verbose = False
-    for key, val in options.items():
-        if key in _NOT_CLARABEL_SETTINGS:
-            continue
-        if not hasattr(st, key):
-            raise SolverError(f"unknown Clarabel setting {key!r} in solver_options",
-                              status="solver_error",
-                              hint="see clarabel.DefaultSettings() for the names")
-        try:
-            setattr(st, key, val)
-        except (TypeError, ValueError, OverflowError, AttributeError) as err:
-            raise SolverError(f"Clarabel setting {key!r}={val!r}: {err}",
-                              status="solver_error", hint="check solver_options") from err
-    return st
-
-
-def clarabel_status(sol, options: dict[str, Any], has_x: bool) -> str:
-    """cvxpy's name for a Clarabel status; with ``accept_unknown`` (as in cvxpy) an
-    "InsufficientProgress" stop that returned an iterate counts as "optimal_inaccurate"."""
-    raw = str(sol.status)
-    if raw == "InsufficientProgress" and options.get("accept_unknown") and has_x:
-        return "optimal_inaccurate"
-    return _CLARABEL_STATUS.get(raw, "solver_error")
-
-
-class _ClarabelSDP:
-    """The same affine SDP as :class:`_AffineSDP`, handed to Clarabel directly.
-
-    The conic form of ``minimise x[-1] s.t. G_i0 + Σ_k x_k G_ik ⪰ 0`` is immediate:
-    ``A x + s = b``, ``s ∈ Π PSDTriangle(m_i)`` with ``b = svec(G_i0)`` and the columns of
-    ``A`` the ``−svec(G_ik)`` (symmetric parts). Nothing is canonicalised, so there is no
-    compile step to cache; what cvxpy's cached path still spends per solve — parameter
-    substitution into its sparse tensor, dual recovery and result unpacking, ~3 ms per SDP
-    on the problem files, against 1-10 ms for Clarabel itself — is not spent. The data,
-    so the solutions agree with the cvxpy path to the solver's tolerance (tested; the
-    floating-point data differ in the last bits, and on ill-conditioned steps the
-    iterates can part: every controller is verified either way).
-    ``input_sparse_dropzeros=False`` stores the complete pattern of A (what cvxpy passes for
-    dense Parameters).
-    """
-
-    def __init__(self, sizes: tuple[int, ...], nvar: int):
-        self.sizes = sizes
-        self.nvar = nvar
-        self._objective = None
-
-    def solve(self, data: list[tuple[np.ndarray, np.ndarray]], solver: str,
-              options: dict[str, Any], q: np.ndarray | None = None) -> dict[str, Any]:
-        import clarabel
-        import scipy.sparse as sp
-
-        t0 = time.perf_counter()
-        settings = clarabel_settings(options)
-        cols_b, cols_A, cones = [], [], []
-        for (G0, Gk), m in zip(data, self.sizes, strict=True):
-            G0 = np.asarray(G0, dtype=float)
-            Gk = np.asarray(Gk, dtype=float)
-            if m < 0:  # second-order cone: G0 + Σ x_k G_k = (t, v), ‖v‖ ≤ t
-                cols_b.append(G0)
-                cols_A.append(-Gk.T)
-                cones.append(clarabel.SecondOrderConeT(-m))
-                continue
-            ij, ji, w = _svec_index(m)
-            G0 = G0.reshape(m * m)
-            Gk = Gk.reshape(-1, m * m)
-            cols_b.append(w * (G0[ij] + G0[ji]))
-            cols_A.append((Gk[:, ij] + Gk[:, ji]).T * -w[:, None])
-            cones.append(clarabel.PSDTriangleConeT(m))
-        Ad = np.vstack(cols_A)
-        b = np.concatenate(cols_b)
-        if not (np.all(np.isfinite(Ad)) and np.all(np.isfinite(b))):
-            raise SolverError("the LMI data contain NaN or inf (a numerical failure upstream, "
-                              "e.g. a singular coordinate change)", status="solver_error",
-                              hint="scale=True, or a larger backoff")
-        rows, ncol = Ad.shape
-        At = Ad.T
-        if options.get("input_sparse_dropzeros", True):
-            mask = At != 0
-            var, row = np.nonzero(mask)  # column by column: CSC order
-            indptr = np.zeros(ncol + 1, dtype=np.int32)  # int32: scipy skips a downcast
-            np.cumsum(mask.sum(axis=1), out=indptr[1:])
-            A = sp.csc_matrix((At[var, row], row.astype(np.int32), indptr), shape=Ad.shape)
-        else:  # every entry stored, zeros included
-            A = sp.csc_matrix((At.ravel(), np.tile(np.arange(rows), ncol),
-                               np.arange(0, rows * ncol + 1, rows)), shape=Ad.shape)
-        if self._objective is None:  # no quadratic term
-            self._objective = sp.csc_matrix((self.nvar, self.nvar))
-        Pq = self._objective
-        q = _unit_objective(self.nvar) if q is None else np.asarray(q, dtype=float)
-        t1 = time.perf_counter()
-        try:
-            sol = clarabel.DefaultSolver(Pq, q, A, b, cones, settings).solve()
-        except Exception as err:  # Clarabel raises plain exceptions on bad data
-            raise SolverError(f"Clarabel failed: {err}", status="solver_error",
-                              hint="solver='SCS' or 'MOSEK', looser solver_options, or check "
-                                   "the plant scaling") from err
-        t2 = time.perf_counter()
-        raw = str(sol.status)
-        has_x = sol.x is not None and len(sol.x) == self.nvar
-        status = clarabel_status(sol, options, has_x)
-        ok = status in ("optimal", "optimal_inaccurate") and has_x
-        return {
-            "status": status,
-            "x": np.array(sol.x, dtype=float) if ok else None,
-            "duals": _unpack_duals(sol.z, self.sizes) if ok else None,
-            "compile_time": t1 - t0,
-            "solve_time": t2 - t1,
-            "report": {"iterations": sol.iterations, "primal_objective": sol.obj_val,
-                       "dual_objective": sol.obj_val_dual, "primal_residual": sol.r_prim,
-                       "dual_residual": sol.r_dual, "solver_status": raw},
-        }
-
-
-def _unit_objective(nvar: int) -> np.ndarray:
-    q = np.zeros(nvar)
-    q[-1] = 1.0
-    return q
-
-
-def _cvxpy_duals(constraints, sizes: tuple[int, ...]) -> list[np.ndarray] | None:
-    """Dual values of the constraints of :class:`_AffineSDP` (PSD: symmetric matrices)."""
-    out = []
-    for c, m in zip(constraints, sizes, strict=True):
-        val = c.dual_value
-        if val is None:
-            return None
-        if m < 0:
-            out.append(np.concatenate([np.atleast_1d(v).ravel() for v in val])
-                       if isinstance(val, list) else np.asarray(val, dtype=float).ravel())
-        else:
-            out.append(_sym(np.asarray(val, dtype=float).reshape(m, m)))
-    return out
-
-
-def _unpack_duals(z, sizes: tuple[int, ...]) -> list[np.ndarray] | None:
-    """Clarabel's dual vector as one symmetric matrix per PSD cone (a vector per SOC)."""
-    z = np.asarray(z, dtype=float)
-    out: list[np.ndarray] = []
-    k = 0
-    for m in sizes:
-        if m < 0:
-            out.append(z[k:k - m].copy())
-            k -= m
-            continue
-        t = m * (m + 1) // 2
-        ij, ji, w = _svec_index(m)
-        Z = np.zeros(m * m)
-        Z[ij] = z[k:k + t] / (2 * w)
-        Z[ji] = z[k:k + t] / (2 * w)
-        out.append(Z.reshape(m, m))
-        k += t
-    return out if k == z.size else None
-
-
-_CACHE: OrderedDict[tuple, _AffineSDP | _ClarabelSDP] = OrderedDict()
-_CACHE_SIZE = 32
-
-
-def _get_sdp(sizes: tuple[int, ...], nvar: int, use_cache: bool = True,
-             solver: str = DEFAULT_SOLVER) -> tuple[_AffineSDP | _ClarabelSDP, bool]:
-    """A compiled SDP for these sizes (from the LRU cache when possible): a
-    :class:`_ClarabelSDP` for ``solver=DIRECT_CLARABEL``, else an :class:`_AffineSDP`.
-
-    Returns ``(sdp, cached)``.
-    """
-    direct = solver == DIRECT_CLARABEL
-    key = (tuple(int(m) for m in sizes), int(nvar), direct)
-    if use_cache and key in _CACHE:
-        _CACHE.move_to_end(key)
-        return _CACHE[key], True
-    sdp = (_ClarabelSDP if direct else _AffineSDP)(*key[:2])
-    if use_cache:
-        _CACHE[key] = sdp
-        while len(_CACHE) > _CACHE_SIZE:
-            _CACHE.popitem(last=False)
-    return sdp, False
-
 
 def clear_cache() -> None:
     """Forget every compiled LMI problem (and the shared synthesizers)."""
-    _CACHE.clear()
+    clear_sdp_cache()
     _compiled.cache_clear()
 
 
@@ -1140,7 +743,7 @@ def _gamma_pass(st: _Structure, LR: np.ndarray, LS: np.ndarray, W: list[np.ndarr
     sizes = tuple(G0.shape[0] for G0, _ in data)
     q = None
     if weights is not None:
-        q = _unit_objective(nvar) - sum(
+        q = unit_objective(nvar) - sum(
             wt * np.trace(Gk, axis1=1, axis2=2) for wt, (_, Gk) in zip(weights, data,
                                                                         strict=True))
     if margin is None or isinstance(margin, float | int) and not margin:
@@ -1149,7 +752,7 @@ def _gamma_pass(st: _Structure, LR: np.ndarray, LS: np.ndarray, W: list[np.ndarr
         solved = [(G0 - margin * np.eye(G0.shape[0]), Gk) for G0, Gk in data]
     else:
         solved = [(G0 - M, Gk) for (G0, Gk), M in zip(data, margin, strict=True)]
-    sdp, cached = _get_sdp(sizes, nvar, use_cache, solver)
+    sdp, cached = get_sdp(sizes, nvar, use_cache, solver)
     res = sdp.solve(solved, solver, options, q)
     res["cached"] = cached
     res["sizes"] = sizes
@@ -1259,7 +862,7 @@ def _repaired_dual(data, Z: list[np.ndarray], nvar: int) -> tuple[float, float, 
     infimum from below up to ``Σ_k x_k r_k`` at the optimum x, r the residual left of the
     dual constraints (rounding). Returns ``(bound, min_i λ_min(I + D_i), r)``.
     """
-    c = _unit_objective(nvar)
+    c = unit_objective(nvar)
     Fs, Hs = [], []
     r = c.copy()
     for (_, Gk), z in zip(data, Z, strict=True):
@@ -1307,19 +910,6 @@ def _lower_bound(st: _Structure, res: dict[str, Any],
     return None, log
 
 
-def _status_error(res: dict, what: str, solver: str) -> SolverError:
-    status = res["status"]
-    details = dict(res.get("report", {}))
-    if status in ("infeasible", "infeasible_inaccurate"):
-        return InfeasibleError(
-            f"{what}: the LMIs are infeasible", status=status, details=details,
-            hint="a larger gamma target; check that the plant is stabilisable/detectable")
-    return SolverError(
-        f"{what}: {solver} did not return an optimal solution (solver report: {details})",
-        status=status, details=details,
-        hint="solver='CLARABEL' (default) or 'MOSEK'; solver_options (e.g. "
-             "{'max_iter': 1000}); scale=True; or regularise the plant (a small W2)")
-
 
 def _gap(res: dict[str, Any]) -> float:
     rep = res.get("report", {})
@@ -1352,14 +942,21 @@ def _solve_pass(st: _Structure, coords, eps: float, solver: str, options: dict,
     shorter step (each rescued passes of population problems, see docs/lmi.md)."""
     res = _gamma_pass(st, *coords, eps, solver, options, use_cache)
     if res["x"] is None and solver == DIRECT_CLARABEL:
-        for extra in ({"equilibrate_enable": not options.get("equilibrate_enable", True)},
-                      {"static_regularization_constant": 1e-6},
-                      {"max_step_fraction": 0.95}):
-            again = _gamma_pass(st, *coords, eps, solver, {**options, **extra}, use_cache)
-            if again["x"] is not None:
-                again["retry_options"] = extra
-                return {**again, "coords": coords}
+        again, extra = retry_with(
+            lambda opts: _gamma_pass(st, *coords, eps, solver, opts, use_cache), options,
+            _clarabel_retries(options, {"max_step_fraction": 0.95}),
+            lambda r: r["x"] is not None)
+        if again is not None:
+            again["retry_options"] = extra
+            return {**again, "coords": coords}
     return {**res, "coords": coords}
+
+
+def _clarabel_retries(options: dict, *more: dict) -> tuple[dict, ...]:
+    """Clarabel retries of an LMI solve: its equilibration toggled, a larger static
+    regularisation, then ``more``."""
+    return ({"equilibrate_enable": not options.get("equilibrate_enable", True)},
+            {"static_regularization_constant": 1e-6}, *more)
 
 
 def _rescaled(res: dict[str, Any], congruence: bool, floor: float):
@@ -1400,7 +997,7 @@ def _run_passes(st: _Structure, base, *, congruence: bool, max_passes: int,
             passes.append({"status": err.status, "note": f"solver failed ({err}): stopped"})
             break
         passes.append(_pass_record(res))
-        if res["x"] is None or res["status"] not in _SOLVED:
+        if res["x"] is None or res["status"] not in SOLVED:
             passes[-1]["note"] = "no solution: stopped"
             break
         bound, _ = _lower_bound(st, res, base)
@@ -1513,7 +1110,7 @@ def _gamma_opt(st: _Structure, *, eps: float, solver: str, options: dict, use_ca
             acc = best["gamma"] - (lower if lower is not None else 0.0)
         if not best:
             last = runs[0]["last"] or {"status": "solver_error", "report": {}}
-            raise _status_error(last, "gamma_opt LMI", solver)
+            raise status_error(last, "gamma_opt LMI", solver)
         gamma = best["gamma"] if lower is None else max(best["gamma"], lower)
         if lower is not None:
             acc = max(acc, gamma - lower)
@@ -1602,7 +1199,7 @@ def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver
     factorisation of a large problem is prohibitively expensive (n = 48: > 15 min).
     """
     sizes = tuple(M0.shape[0] if M0.ndim == 2 else -M0.shape[0] for M0, _ in blocks)
-    sdp, cached = _get_sdp(sizes, nvar, use_cache, solver)
+    sdp, cached = get_sdp(sizes, nvar, use_cache, solver)
     retry = (solver in (DIRECT_CLARABEL, "CLARABEL")
              and options.get("input_sparse_dropzeros", False)
              and nvar <= _PATTERN_RETRY_MAX_VARS)
@@ -1612,16 +1209,15 @@ def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver
         if not retry:
             raise
         res = {"x": None, "status": "solver_error"}
-    if retry and (res["x"] is None or res["status"] not in _SOLVED):
+    if retry and (res["x"] is None or res["status"] not in SOLVED):
         res = sdp.solve(blocks, solver, {**options, "input_sparse_dropzeros": False})
         res["pattern_retry"] = True
-    if solver == DIRECT_CLARABEL and (res["x"] is None or res["status"] not in _SOLVED):
-        for extra in ({"equilibrate_enable": not options.get("equilibrate_enable", True)},
-                      {"static_regularization_constant": 1e-6}):
-            again = sdp.solve(blocks, solver, {**options, **extra})
-            if again["x"] is not None and again["status"] in _SOLVED:
-                res = {**again, "retry_options": extra}
-                break
+    if solver == DIRECT_CLARABEL and (res["x"] is None or res["status"] not in SOLVED):
+        again, extra = retry_with(lambda opts: sdp.solve(blocks, solver, opts), options,
+                                  _clarabel_retries(options),
+                                  lambda r: r["x"] is not None and r["status"] in SOLVED)
+        if again is not None:
+            res = {**again, "retry_options": extra}
     res["cached"] = cached
     return res
 
@@ -2022,7 +1618,7 @@ class LmiSynthesizer:
             raise SystemError_(f"dt_kind must be 'continuous' or 'discrete', got {dt_kind!r}")
         self.dims = (int(n), int(nw), int(nu), int(nz), int(ny))
         self.dt_kind = dt_kind
-        self.solver = _check_solver(solver)
+        self.solver = check_solver(solver)
         opts = dict(_DEFAULT_OPTIONS.get(self.solver, {}))
         opts.update(solver_options or {})
         self.solver_options = opts
@@ -2279,14 +1875,14 @@ class LmiSynthesizer:
                 if route in ("df", "oe"):
                     res = _fi_step(bd, gd, state["G"], state["rho"], discrete, **fi_kw)
                     stages.append(res)
-                    if (res["x"] is None or res["status"] not in _SOLVED) and not successes:
+                    if (res["x"] is None or res["status"] not in SOLVED) and not successes:
                         # no level reached yet: the first trust region R̂ ⪰ 1e-6·I can
                         # exclude the tiny R of fast modes (a weight pole at 1e4 rad/s)
                         res = _fi_step(bd, gd, state["G"], 1e-12, discrete, **fi_kw)
                         stages.append(res)
-                        if res["x"] is not None and res["status"] in _SOLVED:
+                        if res["x"] is not None and res["status"] in SOLVED:
                             state["rho"] = 1e-12
-                    if res["x"] is None or res["status"] not in _SOLVED:
+                    if res["x"] is None or res["status"] not in SOLVED:
                         state["reason"] = f"full-information LMI: {res['status']}"
                         return None
                     out = accept(*_df_controller(bd, res["F"], res["L"]), gam,
@@ -2304,7 +1900,7 @@ class LmiSynthesizer:
                 res = _rs_step(b, gmid, state["G"], self.kappa, discrete, trace_bound=None,
                                **kw)
                 stages.append(res)
-                if res["x"] is None or res["status"] not in _SOLVED:
+                if res["x"] is None or res["status"] not in SOLVED:
                     state["reason"] = f"(R, S) min-trace LMI: {res['status']}"
                     return None
                 # the balancing coordinates of any solution are a better start for a retry
@@ -2316,7 +1912,7 @@ class LmiSynthesizer:
                         res = _rs_step(b, gmid, res["G"], self.kappa, discrete,
                                        trace_bound=4.0 * float(np.sum(res["sigma"])), **kw)
                         stages.append(res)
-                        if res["x"] is None or res["status"] not in _SOLVED:
+                        if res["x"] is None or res["status"] not in SOLVED:
                             reasons.append(f"max-margin LMI: {res['status']}")
                             break
                     try:
@@ -2326,7 +1922,7 @@ class LmiSynthesizer:
                         reasons.append(f"{attempt}: controller LMI failed ({err.status})")
                         continue
                     stages.append(con)
-                    if con["x"] is None or con["status"] not in _SOLVED:
+                    if con["x"] is None or con["status"] not in SOLVED:
                         reasons.append(f"{attempt}: controller LMI {con['status']}")
                         continue
                     out = accept(con["AK"], con["BK"], con["CK"], con["DK"], gam,

@@ -128,8 +128,8 @@ from ..systems import (
     ss_matrices,
     statespace,
 )
+from .conic import INFEASIBLE, SOLVED, ConicData, run_clarabel, svec_index
 from .h2 import h2_gains
-from .lmi import _svec_index, clarabel_settings, clarabel_status
 from .result import Design, verify_controller
 
 __all__ = [
@@ -174,10 +174,6 @@ EXTENSION_RATIO = 3.0
 REGULARIZATION = 1e-3
 #: Relative slack on the grid bound of the least-norm polish (:func:`_polish`).
 POLISH_TOL = 2e-4
-#: Solver statuses accepted as a solution (the result is verified exactly anyway).
-_ACCEPTED = ("optimal", "optimal_inaccurate")
-_INFEASIBLE = ("infeasible", "infeasible_inaccurate")
-
 
 
 # ---------------------------------------------------------------------------------------
@@ -1269,7 +1265,7 @@ def _cone_rows(d: _NormData, T: np.ndarray, nvar: int, bound: float | None):
         return A.reshape(F * k, nvar), b.reshape(-1), [clarabel.SecondOrderConeT(k)] * F
     M0, Mx, Mt = _lmi_blocks(d, T)
     n = M0.shape[1]
-    ij, _, half = _svec_index(n)  # Clarabel's triangle order; the data are symmetric
+    ij, _, half = svec_index(n)  # Clarabel's triangle order; the data are symmetric
     w = 2.0 * half                # 1 on the diagonal, √2 off it
     k = len(ij)
     A = np.zeros((F, k, nvar))
@@ -1304,7 +1300,7 @@ def _lifted_lmi_rows(d: _NormData, T: np.ndarray, nvar: int, bound: float | None
     lifted = _NormData("lmi", d.X0, np.concatenate([B, 1j * B], axis=1), d.G)
     M0, Mr, Mt = _lmi_blocks(lifted, np.eye(2 * m))    # Mr: (F, 2m, n, n)
     n = M0.shape[1]
-    ij, _, half = _svec_index(n)
+    ij, _, half = svec_index(n)
     w = 2.0 * half
     k = len(ij)
     cone_vals = -(Mr.reshape(F, 2 * m, n * n)[:, :, ij] * w).transpose(0, 2, 1)  # (F,k,2m)
@@ -1399,37 +1395,20 @@ def _clarabel_data(prog: _Program, T: np.ndarray):
 
 
 def _clarabel_run(data, solver_options):
-    """Solve with Clarabel, retrying with safer settings on a numerical failure.
+    """Solve with Clarabel (:func:`lmi_gimc.synthesis.conic.run_clarabel`), retrying with
+    safer settings on a numerical failure.
 
     Returns ``(status, z, solve_time, retries, error)``; a bad option is returned at once
     as a :class:`SolverError` (no retries).
     """
-    import clarabel
-
     Pq, q, A, b, cones = data
     base = dict(solver_options or {})
     attempts = [base] + [{**base, **r} for r in _CLARABEL_RETRIES]
-    solve_time, error, status, z, retries = 0.0, None, "solver_error", None, 0
-    for k, opts in enumerate(attempts):
-        retries = k
-        try:
-            settings = clarabel_settings(opts)
-        except SolverError as err:
-            return "solver_error", None, solve_time, retries, err
-        ts = time.perf_counter()
-        try:
-            sol = clarabel.DefaultSolver(Pq, q, A, b, cones, settings).solve()
-        except Exception as err:  # noqa: BLE001 - Clarabel raises plain exceptions
-            error = err
-            solve_time += time.perf_counter() - ts
-            continue
-        solve_time += time.perf_counter() - ts
-        status = clarabel_status(sol, opts, sol.x is not None)
-        if status in _ACCEPTED or status in _INFEASIBLE:
-            error = None
-            z = np.asarray(sol.x, dtype=float) if status in _ACCEPTED else None
-            break
-    return status, z, solve_time, retries, error
+    try:
+        run = run_clarabel(ConicData(Pq, q, A, b, cones), attempts)
+    except SolverError as err:
+        return "solver_error", None, 0.0, 0, err
+    return run.status, run.x, run.solve_time, run.attempt, run.error
 
 
 def _beta_of(prog: _Program, z: np.ndarray) -> float:
@@ -1449,7 +1428,7 @@ def _solve_direct(prog: _Program, T: np.ndarray, solver_options, t0: float) -> _
     t1 = time.perf_counter()
     status, z, solve_time, retries, error = _clarabel_run(data, solver_options)
     build = (t1 - t0) + max(0.0, (time.perf_counter() - t1) - solve_time)
-    ok = status in _ACCEPTED and z is not None
+    ok = status in SOLVED and z is not None
     th = T @ z[:prog.nth] if ok else None
     return _Solution(th, _beta_of(prog, z) if ok else math.nan, status, build, solve_time,
                      retries, error)
@@ -1493,7 +1472,7 @@ def _solve_cvxpy(prog: _Program, T: np.ndarray, solver: str, solver_options,
     t1 = time.perf_counter()
     status, solve_time, retries, error = _cvxpy_run(problem, solver, solver_options)
     build = (t1 - t0) + max(0.0, (time.perf_counter() - t1) - solve_time)
-    ok = status in _ACCEPTED and x.value is not None
+    ok = status in SOLVED and x.value is not None
     th = T @ np.asarray(x.value, dtype=float) if ok else None
     beta = math.nan
     if ok and prog.minimize and obj.value is not None:
@@ -1530,7 +1509,7 @@ def _cvxpy_run(problem, solver: str, solver_options):
         solve_time += (float(stats.solve_time) if stats and stats.solve_time
                        else time.perf_counter() - ts)
         status = str(problem.status)
-        if status in _ACCEPTED or status in _INFEASIBLE:
+        if status in SOLVED or status in INFEASIBLE:
             return status, solve_time, retries, None
     return status, solve_time, retries, error
 
@@ -1607,7 +1586,7 @@ def _program(ctx: _Context, basis: Basis, compiled, grid: np.ndarray,
 def _check_solution(ctx: _Context, basis: Basis, compiled, grid, sol: _Solution, it: int,
                     have_previous: bool) -> None:
     """Raise for an infeasible program, or an unsolved first one."""
-    if sol.status in _INFEASIBLE:
+    if sol.status in INFEASIBLE:
         names, why = _diagnose(ctx, basis, compiled, grid)
         raise InfeasibleError(
             "the Youla SOCP is infeasible: specification(s) " + ", ".join(names)
@@ -1754,7 +1733,7 @@ def _diagnose(ctx: _Context, basis: Basis, compiled, grid):
             return True
         prog = _program(ctx, basis, subset, grid, minimize=False)
         return _solve(prog, ctx.solver, ctx.solver_options, ctx.interface).status \
-            in _ACCEPTED
+            in SOLVED
     alone = [c.name for c in compiled if not feasible([c])]
     if alone:
         return alone, "infeasible on its own" if len(alone) == 1 else "each infeasible alone"
