@@ -1,0 +1,625 @@
+"""Stage 2 of the LMI method: γ_opt, the infimum of the limit-form LMIs.
+
+Rescaling passes from equilibrated coordinates (:func:`_run_passes`), bracketed by
+certified bounds (:func:`_upper_bound`, :func:`_lower_bound`), with a γ stage on rescaled
+``z`` when γ lies far from 1 (:func:`gamma_opt_scaled`) and one retry with looser
+Clarabel tolerances (:func:`gamma_stage`). The package docstring describes the method.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ...errors import InfeasibleError, SolverError
+from ...systems import PlantBlocks
+from ..conic import DIRECT_CLARABEL, SOLVED, get_sdp, status_error, unit_objective
+from ..conic import retry as retry_with
+from .algebra import basis_mats, basis_pairs, expand_factor, strict_margin, sym
+from .structure import LmiData, Structure, plant_structure
+
+__all__ = ["GammaStage", "gamma_stage", "gamma_opt_scaled", "target_level"]
+
+
+#: Clarabel options of the single retry of the γ_opt passes after a failure.
+_RETRY_OPTIONS: dict[str, Any] = {"max_iter": 1000, "tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7,
+                                  "tol_feas": 1e-7}
+
+
+def _gamma_blocks(st: Structure, LR: np.ndarray, LS: np.ndarray,
+                  eps: float) -> tuple[list[tuple[np.ndarray, np.ndarray]], int]:
+    """Data ``(G0, Gk)`` of the limit-form γ problem in X̃ (``X_u = L X̃ Lᵀ``); nvar.
+
+    Blocks in order: the R-LMI, the S-LMI, the variable-free LMIs, the coupling.
+    """
+    rR, rS = st.R.r, st.S.r
+    ER, ES = basis_mats(rR), basis_mats(rS)
+    nr, ns = len(ER), len(ES)
+    nvar = nr + ns + 1
+    data: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def add(lmi: LmiData, coeffs: np.ndarray | None, offset: int):
+        m = lmi.m
+        if m == 0:
+            return
+        G = np.zeros((nvar, m, m))
+        if coeffs is not None and len(coeffs):
+            G[offset:offset + len(coeffs)] = -coeffs
+        G[-1] = -lmi.Psi_g
+        data.append((-lmi.Psi_c - strict_margin(eps, lmi.Psi_c, lmi.Psi_g) * np.eye(m), G))
+
+    if rR:
+        lmi_r = st.R.lmi.congruence(LR)
+        add(lmi_r, lmi_r.coefficients(ER), 0)
+    if rS:
+        lmi_s = st.S.lmi.congruence(LS)
+        add(lmi_s, lmi_s.coefficients(ES), nr)
+    for lmi in st.R.extra + st.S.extra:
+        add(lmi, None, 0)
+    # coupling (limit form) [[R_u, U_Rᵀ U_S], [U_Sᵀ U_R, S_u]] ⪰ 0 in R_u = L_R R̃ L_Rᵀ,
+    # S_u = L_S S̃ L_Sᵀ (the congruence blkdiag(L_R, L_S) is applied by the caller's W)
+    mC = rR + rS
+    if mC:
+        H = st.R.U.T @ st.S.U if rR else np.zeros((0, rS))
+        Ck = np.zeros((nvar, mC, mC))
+        Ck[:nr, :rR, :rR] = LR @ ER @ LR.T
+        Ck[nr:nr + ns, rR:, rR:] = LS @ ES @ LS.T
+        C0 = np.zeros((mC, mC))
+        C0[:rR, rR:] = H
+        C0[rR:, :rR] = H.T
+        data.append((C0, Ck))
+    return data, nvar
+
+
+def _congruent(data: list[tuple[np.ndarray, np.ndarray]],
+               W: list[np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Each block ``G(x) ⪰ 0`` replaced by the equivalent ``Wᵀ G(x) W ⪰ 0``."""
+    out = []
+    for (G0, Gk), w in zip(data, W, strict=True):
+        if _is_diag(w):
+            d = np.diag(w)
+            dd = d[:, None] * d[None, :]
+            out.append((G0 * dd, Gk * dd[None]))
+        else:
+            out.append((w.T @ G0 @ w, np.matmul(np.matmul(w.T, Gk), w)))
+    return out
+
+
+def _is_diag(M: np.ndarray) -> bool:
+    return not np.any(M - np.diag(np.diag(M)))
+
+
+def _equilibrate(st: Structure, iters: int = 8) -> tuple[np.ndarray, np.ndarray,
+                                                          list[np.ndarray]]:
+    """Diagonal scalings that equilibrate the data of the γ problem (first pass).
+
+    ``L_R = diag(ℓ_R)``, ``L_S = diag(ℓ_S)`` (the coefficient of ``X̃_ab`` scales by
+    ``ℓ_a ℓ_b``) and block congruences ``W_i = diag(w_i)`` (entry ``(p, q)`` scales by
+    ``w_p w_q``), by symmetric Ruiz iterations on the entry magnitudes: every row of every
+    block and every variable index then has its largest entry near 1. Returns
+    ``(L_R, L_S, W)``.
+    """
+    rR, rS = st.R.r, st.S.r
+    data, nvar = _gamma_blocks(st, np.eye(rR), np.eye(rS), 0.0)
+    pairs = [basis_pairs(rR), basis_pairs(rS) + rR]
+    ia = np.concatenate([p[:, 0] for p in pairs] + [np.zeros(1, dtype=int)])
+    ib = np.concatenate([p[:, 1] for p in pairs] + [np.zeros(1, dtype=int)])
+    mags = [(np.abs(G0), np.abs(Gk)) for G0, Gk in data]
+    lg = np.zeros(rR + rS)        # log2 of ℓ (R indices first, then S)
+    wl = [np.zeros(G0.shape[0]) for G0, _ in data]
+    with np.errstate(divide="ignore"):
+        logs = [(np.log2(A0), np.log2(Ak)) for A0, Ak in mags]
+    for _ in range(iters):
+        sk = lg[ia] + lg[ib]
+        sk[-1] = 0.0              # γ is not scaled
+        colmax = np.full(rR + rS, -np.inf)
+        for (_, Lk), w in zip(logs, wl, strict=True):
+            ww = w[:, None] + w[None, :]
+            kmax = (Lk[:-1] + ww[None]).max(axis=(1, 2)) + sk[:-1]
+            np.maximum.at(colmax, ia[:-1], kmax)
+            np.maximum.at(colmax, ib[:-1], kmax)
+        ok = np.isfinite(colmax)
+        lg[ok] -= 0.5 * colmax[ok]
+        sk = lg[ia] + lg[ib]
+        sk[-1] = 0.0
+        for (L0, Lk), w in zip(logs, wl, strict=True):
+            ww = w[:, None] + w[None, :]
+            rows = np.maximum((L0 + ww).max(axis=1),
+                              (Lk + ww[None] + sk[:, None, None]).max(axis=(0, 2)))
+            ok = np.isfinite(rows)
+            w[ok] -= 0.5 * rows[ok]
+    lR, lS = np.exp2(np.round(lg[:rR])), np.exp2(np.round(lg[rR:]))
+    W = [np.diag(np.exp2(np.round(w))) for w in wl]
+    return np.diag(lR), np.diag(lS), W
+
+
+def _gamma_pass(st: Structure, LR: np.ndarray, LS: np.ndarray, W: list[np.ndarray],
+                eps: float, solver: str, options: dict, use_cache: bool, *,
+                margin: float | list[np.ndarray] = 0.0,
+                weights: np.ndarray | None = None) -> dict[str, Any]:
+    """One solve of the limit-form γ problem with X_u = L X̃ Lᵀ (R and S) and the block
+    congruences W; the result holds the blocks' slacks ``Wᵀ G(x) W`` (``"slacks"``), the
+    data solved (``"data"``) and the duals.
+
+    ``margin``: every block ``Wᵀ G(x) W ⪰ margin·I`` (or ``⪰ margin[i]``) instead of
+    ``⪰ 0``. ``weights``: the
+    objective is ``γ − Σ_i weights_i tr(Wᵀ G_i(x) W)`` instead of γ (see
+    :func:`_certified_bounds`).
+    """
+    raw, nvar = _gamma_blocks(st, LR, LS, eps)
+    if not raw:
+        raise SolverError("the limit-form γ problem has no constraint (both R and S go to "
+                          "infinity): γ_opt = 0", status="degenerate",
+                          hint="check the plant: z can be cancelled exactly")
+    data = _congruent(raw, W)
+    sizes = tuple(G0.shape[0] for G0, _ in data)
+    q = None
+    if weights is not None:
+        q = unit_objective(nvar) - sum(
+            wt * np.trace(Gk, axis1=1, axis2=2) for wt, (_, Gk) in zip(weights, data,
+                                                                        strict=True))
+    if margin is None or isinstance(margin, float | int) and not margin:
+        solved = data
+    elif isinstance(margin, float | int):
+        solved = [(G0 - margin * np.eye(G0.shape[0]), Gk) for G0, Gk in data]
+    else:
+        solved = [(G0 - M, Gk) for (G0, Gk), M in zip(data, margin, strict=True)]
+    sdp, cached = get_sdp(sizes, nvar, use_cache, solver)
+    res = sdp.solve(solved, solver, options, q)
+    res["cached"] = cached
+    res["sizes"] = sizes
+    res["data"] = data
+    if res["x"] is not None:
+        x = res["x"]
+        nr = st.R.r * (st.R.r + 1) // 2
+        ns = st.S.r * (st.S.r + 1) // 2
+        ER, ES = basis_mats(st.R.r), basis_mats(st.S.r)
+        res.update(gamma=float(x[-1]),
+                   Rt=np.einsum("k,kij->ij", x[:nr], ER) if nr else np.zeros((0, 0)),
+                   St=np.einsum("k,kij->ij", x[nr:nr + ns], ES) if ns else np.zeros((0, 0)),
+                   slacks=[G0 + np.einsum("k,kij->ij", x, Gk) for G0, Gk in data])
+    return res
+
+
+def _psd_margin(M: np.ndarray, scale: float) -> float:
+    """``λ_min(M)`` over the rounding allowance ``8·m·ε_mach·scale`` (``scale``: a bound on
+    the Frobenius norm of the terms M was summed from); > 1 certifies ``M ≻ 0``."""
+    if M.size == 0:
+        return math.inf
+    lam = float(np.linalg.eigvalsh(sym(M))[0])
+    tol = 8.0 * M.shape[0] * np.finfo(float).eps * max(scale, np.finfo(float).tiny)
+    return lam / tol
+
+
+def _slack_margin(data, x: np.ndarray) -> float:
+    """Smallest :func:`_psd_margin` of the blocks ``G0 + Σ x_k G_k``."""
+    out = math.inf
+    for G0, Gk in data:
+        S = G0 + np.einsum("k,kij->ij", x, Gk)
+        scale = np.linalg.norm(G0) + float(np.abs(x) @ np.linalg.norm(Gk, axis=(1, 2)))
+        out = min(out, _psd_margin(S, scale))
+    return out
+
+
+def _original_x(st: Structure, LR, LS, res: dict[str, Any], LR0, LS0) -> np.ndarray:
+    """The decision vector of a pass in the variables of the base coordinates
+    ``R_u = L_R0 R̂ L_R0ᵀ`` (diagonal L_R0, L_S0)."""
+    Ru = LR @ res["Rt"] @ LR.T
+    Su = LS @ res["St"] @ LS.T
+    r0, s0 = np.diag(LR0), np.diag(LS0)
+    Ru = Ru / np.outer(r0, r0)
+    Su = Su / np.outer(s0, s0)
+    pr, ps = basis_pairs(st.R.r), basis_pairs(st.S.r)
+    return np.concatenate([Ru[pr[:, 0], pr[:, 1]], Su[ps[:, 0], ps[:, 1]],
+                           [res["gamma"]]])
+
+
+def _rounding_allowance(data, x: np.ndarray) -> list[float]:
+    """Per block, the rounding allowance of :func:`_psd_margin` for ``G0 + Σ x_k G_k``."""
+    out = []
+    for G0, Gk in data:
+        scale = np.linalg.norm(G0) + float(np.abs(x) @ np.linalg.norm(Gk, axis=(1, 2)))
+        out.append(8.0 * G0.shape[0] * np.finfo(float).eps * scale)
+    return out
+
+
+def _base_data(st: Structure, base) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The γ problem's data in the base (equilibrated) coordinates, computed once per
+    :func:`_gamma_opt` (``base`` carries it after the first call). The diagonal
+    power-of-two scalings make them an exact transform of the unscaled data, which is
+    what the certificates are checked on."""
+    if len(base) > 3:
+        return base[3]
+    LR0, LS0, W0 = base[:3]
+    data0, _ = _gamma_blocks(st, LR0, LS0, 0.0)
+    return _congruent(data0, W0)
+
+
+def _upper_bound(st: Structure, LR, LS, W, last: dict[str, Any], base, *, eps: float,
+                 solver: str, options: dict,
+                 use_cache: bool) -> tuple[float | None, dict[str, Any]]:
+    """A certified upper bound on the infimum: γ of a point whose blocks, evaluated on the
+    data in the original variables (not on the congruent data solved), are positive
+    definite beyond the rounding allowance (:func:`_slack_margin` > 1).
+
+    The point solves the γ problem with each original block ``⪰ τ_i I`` (in the solved
+    coordinates ``τ_i W_iᵀ W_i``), ``τ_i`` four rounding allowances at the last pass's
+    solution; raised 30× (twice) when the check fails."""
+    LR0, LS0, W0 = base[:3]
+    data0 = _base_data(st, base)
+    T = [np.linalg.solve(w0, w) for w0, w in zip(W0, W, strict=True)]
+    tau = [4.0 * a for a in _rounding_allowance(
+        data0, _original_x(st, *last["coords"][:2], last, LR0, LS0))]
+    log: dict[str, Any] = {"tries": []}
+    for _ in range(3):
+        marg = [t * (u.T @ u) for t, u in zip(tau, T, strict=True)]
+        res = _gamma_pass(st, LR, LS, W, eps, solver, options, use_cache, margin=marg)
+        lam = (_slack_margin(data0, _original_x(st, LR, LS, res, LR0, LS0))
+               if res["x"] is not None else -math.inf)
+        log["tries"].append({"tau": max(tau), "status": res["status"], "psd_margin": lam,
+                             "gamma": res.get("gamma")})
+        if res["x"] is not None and lam > 1.0:
+            return float(res["gamma"]), log
+        tau = [30.0 * t for t in tau]
+    return None, log
+
+
+def _repaired_dual(data, Z: list[np.ndarray], nvar: int) -> tuple[float, float, float]:
+    """Weak-duality lower bound from approximate duals ``Z`` of ``min γ s.t. G_i(x) ⪰ 0``.
+
+    ``Z_i = F_i F_iᵀ`` is moved to ``F_i (I + D_i) F_iᵀ`` with the least-squares ``D``
+    (in the span of ``F_iᵀ G_ik F_i``) that satisfies the dual equality constraints
+    ``Σ_i ⟨G_ik, ·⟩ = c_k`` (``c = e_γ``) exactly; the moved duals are positive
+    semidefinite whenever ``λ_min(I + D) ≥ 0``, and then ``−Σ ⟨G_i0, ·⟩`` bounds the
+    infimum from below up to ``Σ_k x_k r_k`` at the optimum x, r the residual left of the
+    dual constraints (rounding). Returns ``(bound, min_i λ_min(I + D_i), r)``.
+    """
+    c = unit_objective(nvar)
+    Fs, Hs = [], []
+    r = c.copy()
+    for (_, Gk), z in zip(data, Z, strict=True):
+        w, V = np.linalg.eigh(sym(z))
+        F = V * np.sqrt(np.maximum(w, 0.0))
+        H = np.matmul(np.matmul(F.T, Gk), F).reshape(nvar, -1)
+        r -= H @ np.eye(F.shape[0]).ravel()      # ⟨G_ik, Z_i⟩ = tr(Fᵀ G_ik F)
+        Fs.append(F)
+        Hs.append(H)
+    M = sum(H @ H.T for H in Hs)
+    y = np.linalg.lstsq(M, r, rcond=None)[0]
+    for _ in range(2):  # iterative refinement of the least-squares solution
+        y += np.linalg.lstsq(M, r - M @ y, rcond=None)[0]
+    lam, bound, left = math.inf, 0.0, c.copy()
+    for (G0, Gk), F, H in zip(data, Fs, Hs, strict=True):
+        m = F.shape[0]
+        D = (y @ H).reshape(m, m)
+        lam = min(lam, float(np.linalg.eigvalsh(sym(D))[0]) + 1.0)
+        Zr = F @ (np.eye(m) + D) @ F.T
+        bound -= float(np.sum(G0 * Zr))
+        left -= Gk.reshape(nvar, -1) @ Zr.ravel()
+    return bound, lam, left
+
+
+def _lower_bound(st: Structure, res: dict[str, Any],
+                 base) -> tuple[float | None, dict[str, Any]]:
+    """A certified lower bound on the infimum from the duals of a solved pass
+    (:func:`_repaired_dual`, on the data in the original variables: the duals map back as
+    ``W Z Wᵀ``), or None when the moved duals are not positive semidefinite or the dual
+    constraints cannot be met."""
+    if res.get("x") is None or res.get("duals") is None:
+        return None, {"reason": "no duals"}
+    _, _, W = res["coords"]
+    LR0, LS0, W0 = base[:3]
+    data0 = _base_data(st, base)
+    T = [np.linalg.solve(w0, w) for w0, w in zip(W0, W, strict=True)]
+    Z0 = [t @ z @ t.T for t, z in zip(T, res["duals"], strict=True)]
+    bound, lam, left = _repaired_dual(data0, Z0, res["x"].size)
+    # the residual left enters as Σ x_k r_k: bounded with ten times the pass's solution
+    x = _original_x(st, *res["coords"][:2], res, LR0, LS0)
+    slack = 10.0 * float(np.abs(left) @ np.maximum(np.abs(x), 1.0))
+    log = {"bound": bound - slack, "min_eig": lam, "residual_term": slack}
+    if lam > 1e-3:
+        return bound - slack, log
+    return None, log
+
+
+def _gap(res: dict[str, Any]) -> float:
+    rep = res.get("report", {})
+    g = res.get("gamma", math.nan)
+    try:
+        return abs(float(rep.get("primal_objective", g)) - float(rep.get("dual_objective", g)))
+    except (TypeError, ValueError):
+        return math.inf
+
+
+def _acceptable(res: dict[str, Any]) -> bool:
+    """Optimal, or "optimal_inaccurate" with a relative duality gap ≤ 1e-5 and residuals
+    ≤ 1e-6 (Clarabel's "AlmostSolved" on LMIs whose optimum lies on a thin face)."""
+    if res.get("x") is None:
+        return False
+    if res["status"] == "optimal":
+        return True
+    if res["status"] != "optimal_inaccurate":
+        return False
+    rep = res.get("report", {})
+    resid = max(float(rep.get("primal_residual", 0.0) or 0.0),
+                float(rep.get("dual_residual", 0.0) or 0.0))
+    return _gap(res) <= 1e-5 * max(1.0, abs(res["gamma"])) and resid <= 1e-6
+
+
+def _solve_pass(st: Structure, coords, eps: float, solver: str, options: dict,
+                use_cache: bool) -> dict[str, Any]:
+    """One γ pass in ``coords = (L_R, L_S, W)``; a pass that Clarabel does not finish is
+    retried with its own equilibration toggled, a larger static regularisation, then a
+    shorter step (each rescued passes of population problems, see docs/lmi.md)."""
+    res = _gamma_pass(st, *coords, eps, solver, options, use_cache)
+    if res["x"] is None and solver == DIRECT_CLARABEL:
+        again, extra = retry_with(
+            lambda opts: _gamma_pass(st, *coords, eps, solver, opts, use_cache), options,
+            _clarabel_retries(options, {"max_step_fraction": 0.95}),
+            lambda r: r["x"] is not None)
+        if again is not None:
+            again["retry_options"] = extra
+            return {**again, "coords": coords}
+    return {**res, "coords": coords}
+
+
+def _clarabel_retries(options: dict, *more: dict) -> tuple[dict, ...]:
+    """Clarabel retries of an LMI solve: its equilibration toggled, a larger static
+    regularisation, then ``more``."""
+    return ({"equilibrate_enable": not options.get("equilibrate_enable", True)},
+            {"static_regularization_constant": 1e-6}, *more)
+
+
+def _rescaled(res: dict[str, Any], congruence: bool, floor: float):
+    """Coordinates of the next pass: the solution's expanding directions at 1, in the
+    variables and (``congruence``) in each block's slack."""
+    LR, LS, W = res["coords"]
+    if congruence:
+        W = [w @ np.linalg.inv(expand_factor(sl, floor))
+             for w, sl in zip(W, res["slacks"], strict=True)]
+    if LR.size:
+        LR = LR @ expand_factor(res["Rt"], floor)
+    if LS.size:
+        LS = LS @ expand_factor(res["St"], floor)
+    return LR, LS, W
+
+
+def _pass_record(res: dict[str, Any]) -> dict[str, Any]:
+    return {"gamma": res.get("gamma"), "status": res["status"],
+            "compile_time": res["compile_time"], "solve_time": res["solve_time"],
+            "cached": res["cached"], **{f"solver_{k}": v for k, v in res["report"].items()}}
+
+
+def _run_passes(st: Structure, base, *, congruence: bool, max_passes: int,
+                pass_rtol: float, **kw) -> dict[str, Any]:
+    """Rescaling passes from the base coordinates until γ changes by ≤ ``pass_rtol``
+    relative, or lies that close above the certified lower bound of a pass
+    (:func:`_lower_bound`), or a pass fails. A pass below the certified lower bound
+    (its solution is not feasible) ends the run and is not used."""
+    passes: list[dict[str, Any]] = []
+    solved: list[dict[str, Any]] = []
+    lower, res, coords = None, {}, base[:3]
+    for _ in range(max_passes):
+        try:
+            res = _solve_pass(st, coords, **kw)
+        except SolverError as err:
+            if not solved:
+                raise
+            passes.append({"status": err.status, "note": f"solver failed ({err}): stopped"})
+            break
+        passes.append(_pass_record(res))
+        if res["x"] is None or res["status"] not in SOLVED:
+            passes[-1]["note"] = "no solution: stopped"
+            break
+        bound, _ = _lower_bound(st, res, base)
+        passes[-1]["lower_bound"] = bound
+        gam = res["gamma"]
+        if lower is not None and gam < lower - 1e-9 * abs(lower):
+            passes[-1]["note"] = "below the certified lower bound: stopped"
+            break
+        if bound is not None:
+            lower = bound if lower is None else max(lower, bound)
+        res["index"] = len(passes) - 1
+        solved.append(res)
+        tol = pass_rtol * abs(gam)
+        if len(solved) > 1 and solved[-2]["gamma"] - gam <= tol or (
+                lower is not None and gam - lower <= tol):
+            passes[-1]["note"] = "converged"
+            break
+        coords = _rescaled(res, congruence, 1e-2)
+    return {"passes": passes, "solved": solved, "lower": lower, "last": res}
+
+
+def _select(solved: list[dict[str, Any]], pass_rtol: float,
+            lower: float | None = None) -> tuple[dict[str, Any], float]:
+    """The pass whose γ is reported, and the accuracy the passes suggest when no bound is
+    certified: the lowest acceptable pass (:func:`_acceptable`; an "optimal_inaccurate"
+    one only when a neighbouring acceptable pass confirms it to ``max(10·pass_rtol,
+    1e-5)``), with ``max(|primal − dual|, change to its neighbours, distance down to the
+    lowest unconfirmed acceptable pass, max(pass_rtol, 1e-6)·γ)``."""
+    confirm_rtol = max(10.0 * pass_rtol, 1e-5)
+    if lower is not None:  # a pass below a certified lower bound is not feasible
+        solved = [r for r in solved if r["gamma"] >= lower - 1e-9 * abs(lower)] or solved
+
+    def confirmed(j: int) -> bool:
+        r = solved[j]
+        if r["status"] == "optimal":
+            return True
+        return any(_acceptable(solved[k])
+                   and abs(solved[k]["gamma"] - r["gamma"]) <= confirm_rtol * abs(r["gamma"])
+                   for k in (j - 1, j + 1) if 0 <= k < len(solved))
+
+    pool = [r for j, r in enumerate(solved) if _acceptable(r) and confirmed(j)]
+    if not pool:
+        pool = [r for r in solved if r["status"] == "optimal"] or [
+            r for r in solved if _acceptable(r)]
+    if not pool:
+        return {}, math.inf
+    best = min(pool, key=lambda r: r["gamma"])
+    i = next(j for j, r in enumerate(solved) if r is best)
+    change = max([abs(best["gamma"] - solved[j]["gamma"]) for j in (i - 1, i + 1)
+                  if 0 <= j < len(solved)] + [0.0])
+    below = [r["gamma"] for r in solved if _acceptable(r) and r["gamma"] < best["gamma"]]
+    spread = best["gamma"] - min(below) if below else 0.0
+    acc = max(_gap(best), change, spread, max(pass_rtol, 1e-6) * abs(best["gamma"]))
+    return best, acc
+
+
+def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cache: bool,
+               max_passes: int, pass_rtol: float) -> dict[str, Any]:
+    """γ_opt by the limit form and rescaling passes, bracketed by certified bounds (see
+    the module docstring and docs/lmi.md).
+
+    Passes start from equilibrated coordinates (:func:`_equilibrate`) and rescale the
+    variables and the blocks' slacks; when the certified bounds are not within 1e-5
+    relative, a second run rescales the variables only. Each run's candidate is its last
+    acceptable pass (:func:`_acceptable`), whose coordinates also give the upper bound;
+    γ_opt is the candidate whose γ, clipped into ``[lower, upper]``, is nearest the
+    middle of that interval, and the accuracy its distance to the farther bound (at least
+    ``max(pass_rtol, 1e-6)·γ``). Without both bounds the passes' own estimate
+    (:func:`_select`) is used, widened to any bound there is."""
+    base = _equilibrate(st)
+    base = (*base, _base_data(st, base))
+    kw = dict(eps=eps, solver=solver, options=options, use_cache=use_cache)
+    runs, lower, upper, ulogs = [], None, None, []
+    for congruence in (True, False):
+        run = _run_passes(st, base, congruence=congruence, max_passes=max_passes,
+                          pass_rtol=pass_rtol, **kw)
+        runs.append(run)
+        if run["lower"] is not None:
+            lower = run["lower"] if lower is None else max(lower, run["lower"])
+        run["candidate"] = next((r for r in reversed(run["solved"]) if _acceptable(r)),
+                                run["solved"][-1] if run["solved"] else None)
+        run["upper"] = None
+        if run["candidate"] is not None:
+            u, ulog = _upper_bound(st, *run["candidate"]["coords"], run["candidate"], base,
+                                   **kw)
+            ulogs.append(ulog)
+            run["upper"] = u
+            if u is not None:
+                upper = u if upper is None else min(upper, u)
+        if lower is not None and upper is not None and upper - lower <= 1e-5 * abs(upper):
+            break
+    solved = [r for run in runs for r in run["solved"]]
+    certified = lower is not None and upper is not None and lower <= upper * (1 + 1e-12)
+    floor = max(pass_rtol, 1e-6)
+    cands = [run for run in runs if run["candidate"] is not None]
+    if certified and cands:
+        # the candidate of the run whose own bracket is narrowest
+        best = min(cands, key=lambda run: (run["upper"] if run["upper"] is not None
+                                           else math.inf) - (run["lower"] if run["lower"]
+                                                             is not None else -math.inf)
+                   )["candidate"]
+        gamma = min(max(best["gamma"], lower), upper)
+        acc = max(upper - gamma, gamma - lower, floor * abs(gamma))
+    else:
+        best, acc = _select(solved, pass_rtol, lower)
+        if not best and cands:
+            # no pass the solver stands by: the last one, with an accuracy reaching down
+            # to the lower bound (or to 0); the delivered controller bounds it from above
+            best = cands[0]["candidate"]
+            acc = best["gamma"] - (lower if lower is not None else 0.0)
+        if not best:
+            last = runs[0]["last"] or {"status": "solver_error", "report": {}}
+            raise status_error(last, "gamma_opt LMI", solver)
+        gamma = best["gamma"] if lower is None else max(best["gamma"], lower)
+        if lower is not None:
+            acc = max(acc, gamma - lower)
+        if upper is not None:
+            acc = max(acc, upper - gamma)
+    passes = []
+    for run in runs:
+        for r in run["solved"]:
+            r["index"] += len(passes)
+        passes += run["passes"]
+    passes[best["index"]]["note"] = (passes[best["index"]].get("note", "") + " selected").strip()
+    return {"gamma": gamma, "accuracy": acc, "passes": passes, "gap": _gap(best),
+            "status": best["status"], "certified": certified, "runs": len(runs),
+            "bounds": {"lower": lower, "upper": upper, "upper_log": ulogs}}
+
+
+def gamma_opt_scaled(b: PlantBlocks, st: Structure, discrete: bool,
+                      **kw) -> dict[str, Any]:
+    """:func:`_gamma_opt`, repeated with ``z`` scaled by a power of two near ``1/γ``
+    (``γ`` the certified lower bound, else γ_opt) when γ_opt lies outside [1e-2, 1e2] or
+    its bounds are not certified: the ``−γI`` blocks are then of the size of the rest of
+    the data (γ_opt 1.7e4 of an unstable plant: passes from 1.3e3 to 1.74e4 and no
+    certified upper bound unscaled). The better result is kept (certified first, then
+    the narrower bracket), in the units of the original ``z``."""
+    g = _gamma_opt(st, **kw)
+    ref = g["bounds"]["lower"] if g["bounds"]["lower"] else g["gamma"]
+    if g["certified"] and 1e-2 <= abs(g["gamma"]) <= 1e2 or not ref or ref <= 0:
+        return g
+    zs = 2.0 ** round(-math.log2(ref))
+    bz = PlantBlocks(b.A, b.B1, b.B2, zs * b.C1, b.C2, zs * b.D11, zs * b.D12, b.D21,
+                     b.D22, b.dt)
+    try:
+        g2 = _gamma_opt(plant_structure(bz, discrete), **kw)
+    except SolverError:
+        return g
+    bounds = {k: (v / zs if isinstance(v, float) else v) for k, v in g2["bounds"].items()}
+    g2 = {**g2, "gamma": g2["gamma"] / zs, "accuracy": g2["accuracy"] / zs,
+          "gap": g2["gap"] / zs, "bounds": bounds, "z_scale": zs,
+          "passes": g["passes"] + g2["passes"]}
+    width = {id(x): x["accuracy"] for x in (g, g2)}
+    if (g2["certified"], -width[id(g2)]) > (g["certified"], -width[id(g)]):
+        return g2
+    return g
+
+
+@dataclass(frozen=True)
+class GammaStage:
+    """γ_opt of a design plant: ``result`` of :func:`gamma_opt_scaled` (``gamma``,
+    ``accuracy``, ``passes``, ``bounds``, ...), ``retry`` (None, or the first failure and
+    the options of the retry) and the solver ``options`` the later stages use."""
+
+    result: dict[str, Any]
+    retry: dict[str, Any] | None
+    options: dict[str, Any]
+
+
+def gamma_stage(b: PlantBlocks, st: Structure, discrete: bool, *, solver: str,
+                solver_key: str, options: dict[str, Any], use_cache: bool,
+                max_passes: int, pass_rtol: float) -> GammaStage:
+    """γ_opt by :func:`gamma_opt_scaled`, retried once with :data:`_RETRY_OPTIONS` when
+    Clarabel (``solver``) fails; the LMIs are non-strict (margin 0: γ_opt is an infimum).
+
+    ``solver_key`` is the solver slot of :func:`lmi_gimc.synthesis.conic.get_sdp`.
+    """
+    common = dict(solver=solver_key, options=options, use_cache=use_cache)
+    g_kw = dict(eps=0.0, max_passes=max_passes, pass_rtol=pass_rtol)
+    try:
+        return GammaStage(gamma_opt_scaled(b, st, discrete, **g_kw, **common), None, options)
+    except InfeasibleError:
+        raise
+    except SolverError as err:
+        if solver != "CLARABEL" or err.status == "degenerate":
+            raise
+        # looser stopping tolerances and more iterations: a pass that stalled usually
+        # ends "optimal" then; the accuracy stated is still the measured primal-dual gap
+        opts = dict(options)
+        opts.update(_RETRY_OPTIONS)
+        opts["max_iter"] = max(int(options.get("max_iter", 400)) * 2,
+                               _RETRY_OPTIONS["max_iter"])
+        retry = {"first_error": str(err), "first_status": err.status, "options": opts}
+        g = gamma_opt_scaled(b, st, discrete, **g_kw, **{**common, "options": opts})
+        # the controller stage faces the same numerics: it uses the retry options too
+        return GammaStage(g, retry, opts)
+
+
+def target_level(g: dict[str, Any], gamma: float | None, backoff: float) -> float:
+    """The level ``γ_b`` the controller is designed for: ``(1 + backoff)·γ_opt``, or the
+    explicit ``gamma`` (:class:`InfeasibleError` below γ_opt minus its accuracy)."""
+    gamma_opt = g["gamma"]
+    if gamma is None:
+        return (1.0 + backoff) * gamma_opt
+    if gamma < gamma_opt - g["accuracy"]:
+        raise InfeasibleError(
+            f"gamma={gamma:.6g} is below the optimum gamma_opt={gamma_opt:.6g} "
+            f"(accuracy {g['accuracy']:.2g}): no controller achieves it",
+            status="infeasible", details={"gamma_opt": gamma_opt},
+            hint=f"gamma >= {gamma_opt * (1 + backoff):.6g}, or gamma=None")
+    return gamma
