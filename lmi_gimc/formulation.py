@@ -171,8 +171,7 @@ def gimc_plant(G_N, K0=None, W1=None, W2=None, W3=None, *, form: str = "open") -
 
     and Q is designed independently of K0 (the separation GIMC is built for); the real
     disturbance map is then ``S0 (1 − G_N Q)``, the product of the outer and inner
-    rejection. This is the default because it is the formulation of the source paper and
-    the one that keeps the design of Q independent of the tracking controller.
+    rejection (the source paper's formulation).
 
     ``form="closed"``: K0 closed, the weights act on the true closed-loop maps of the
     GIMC loop at the nominal plant,
@@ -221,10 +220,7 @@ def gimc_plant(G_N, K0=None, W1=None, W2=None, W3=None, *, form: str = "open") -
     Yx = np.hstack([Cg, np.zeros((ny, nk))]) + Dg @ Ux
     Yd = np.eye(ny) + Dg @ Ud
     Yv = Dg @ Uv
-    A = np.block([
-        [Ag, np.zeros((ng, nk))],
-        [np.zeros((nk, ng)), Ak],
-    ])
+    A = np.block([[Ag, np.zeros((ng, nk))], [np.zeros((nk, ng)), Ak]])
     A = A + np.vstack([Bg @ Ux, -Bk @ Yx])
     B = np.vstack([np.hstack([Bg @ Ud, Bg @ Uv]), np.hstack([-Bk @ Yd, -Bk @ Yv])])
     n = ng + nk

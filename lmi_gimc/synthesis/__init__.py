@@ -11,6 +11,8 @@ Each method lives in its own module and returns the same :class:`Design`:
   refinement (:mod:`lmi_gimc.synthesis.youla`); every stabilisable generalized plant.
 
 H2 synthesis is :func:`lmi_gimc.synthesis.h2.h2syn` (``lmi_gimc.h2syn``).
+The solver layer the convex methods share (SDP/SOCP data -> Clarabel or cvxpy, statuses,
+retries) is :mod:`lmi_gimc.synthesis.conic`.
 """
 
 from __future__ import annotations

@@ -23,12 +23,26 @@ Both paths share the option handling (:func:`clarabel_settings`), the status map
 :data:`INFEASIBLE`), the errors (:func:`status_error`: a status that is not a solution
 becomes :class:`~lmi_gimc.errors.InfeasibleError` or
 :class:`~lmi_gimc.errors.SolverError` with the solver's report) and :func:`retry`, which
-re-solves with extra options until a result is accepted. Solver installation problems
+re-solves with extra options (e.g.
+:func:`clarabel_retries`) until a result is accepted. Solver installation problems
 are :class:`~lmi_gimc.errors.SolverError` naming what is installed
 (:func:`check_solver`).
 
 The cache of compiled SDPs is module-level; :func:`clear_cache` empties it and
 :func:`cached_sdps` lists it. docs/architecture.md describes the layer.
+
+Examples
+--------
+``minimise x`` subject to ``[[x, 1], [1, 1]] ⪰ 0`` (optimum ``x = 1``):
+
+>>> import numpy as np
+>>> from lmi_gimc.synthesis import conic
+>>> G0 = np.array([[0.0, 1.0], [1.0, 1.0]])
+>>> Gk = np.zeros((1, 2, 2)); Gk[0, 0, 0] = 1.0
+>>> sdp, _ = conic.get_sdp((2,), 1, use_cache=False, solver=conic.DIRECT_CLARABEL)
+>>> res = sdp.solve([(G0, Gk)], conic.DIRECT_CLARABEL, {})
+>>> res["status"], round(float(res["x"][0]), 6)
+('optimal', 1.0)
 """
 
 from __future__ import annotations
@@ -65,6 +79,7 @@ __all__ = [
     "clarabel_status",
     "run_clarabel",
     "retry",
+    "clarabel_retries",
     "status_error",
     "unit_objective",
 ]
@@ -494,6 +509,13 @@ def run_clarabel(data: ConicData, attempts: Sequence[dict[str, Any]], *,
             error = None
             break
     return ClarabelRun(status, x, sol, solve_time, attempt, error)
+
+
+def clarabel_retries(options: dict[str, Any], *more: dict[str, Any]) -> tuple[dict, ...]:
+    """Extra Clarabel settings for re-solving a failed SDP: its equilibration toggled,
+    then a larger static regularisation (1e-6), then ``more`` (for :func:`retry`)."""
+    return ({"equilibrate_enable": not options.get("equilibrate_enable", True)},
+            {"static_regularization_constant": 1e-6}, *more)
 
 
 def retry(solve: Callable[[dict[str, Any]], dict[str, Any]], options: dict[str, Any],

@@ -1249,17 +1249,9 @@ def _info(search, delivered, nrm, t_start, t_split, reg_used, note, gtol, backof
     }
 
 
-def hinfsyn_riccati(
-    P,
-    nmeas: int,
-    ncon: int,
-    *,
-    gtol: float = 1e-9,
-    backoff: float = 0.01,
-    gamma: float | None = None,
-    regularize: float | None = None,
-    max_iter: int = 200,
-) -> Design:
+def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gtol: float = 1e-9, backoff: float = 0.01,
+                    gamma: float | None = None, regularize: float | None = None,
+                    max_iter: int = 200) -> Design:
     """H∞ synthesis by Glover–Doyle γ-iteration on two Riccati equations.
 
     Parameters

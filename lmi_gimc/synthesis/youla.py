@@ -2112,25 +2112,12 @@ def _deliver(ctx: _Context, step: _Step, search: BasisSearch, minimal_tol: float
     return design
 
 
-def hinfsyn_youla(
-    P,
-    nmeas: int,
-    ncon: int,
-    *,
-    basis: Basis | str | None = None,
-    central="h2",
-    grid=None,
-    specs: Sequence[_Spec] = (),
-    tol: float = 1e-3,
-    basis_tol: float = DEFAULT_BASIS_TOL,
-    max_variables: int = MAX_VARIABLES,
-    max_iter: int = 20,
-    n_grid: int | None = None,
-    solver: str = "CLARABEL",
-    solver_options: dict[str, Any] | None = None,
-    minimal_tol: float = 1e-12,
-    interface: str = "direct",
-) -> Design:
+def hinfsyn_youla(P, nmeas: int, ncon: int, *, basis: Basis | str | None = None,
+                  central="h2", grid=None, specs: Sequence[_Spec] = (), tol: float = 1e-3,
+                  basis_tol: float = DEFAULT_BASIS_TOL, max_variables: int = MAX_VARIABLES,
+                  max_iter: int = 20, n_grid: int | None = None, solver: str = "CLARABEL",
+                  solver_options: dict[str, Any] | None = None, minimal_tol: float = 1e-12,
+                  interface: str = "direct") -> Design:
     """H∞ design of the Youla parameter over a stable basis, by SOCP on a refined grid.
 
     Parameters

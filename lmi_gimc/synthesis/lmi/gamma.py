@@ -16,7 +16,14 @@ import numpy as np
 
 from ...errors import InfeasibleError, SolverError
 from ...systems import PlantBlocks
-from ..conic import DIRECT_CLARABEL, SOLVED, get_sdp, status_error, unit_objective
+from ..conic import (
+    DIRECT_CLARABEL,
+    SOLVED,
+    clarabel_retries,
+    get_sdp,
+    status_error,
+    unit_objective,
+)
 from ..conic import retry as retry_with
 from .algebra import basis_mats, basis_pairs, expand_factor, strict_margin, sym
 from .structure import LmiData, Structure, plant_structure
@@ -358,19 +365,13 @@ def _solve_pass(st: Structure, coords, eps: float, solver: str, options: dict,
     if res["x"] is None and solver == DIRECT_CLARABEL:
         again, extra = retry_with(
             lambda opts: _gamma_pass(st, *coords, eps, solver, opts, use_cache), options,
-            _clarabel_retries(options, {"max_step_fraction": 0.95}),
+            clarabel_retries(options, {"max_step_fraction": 0.95}),
             lambda r: r["x"] is not None)
         if again is not None:
             again["retry_options"] = extra
             return {**again, "coords": coords}
     return {**res, "coords": coords}
 
-
-def _clarabel_retries(options: dict, *more: dict) -> tuple[dict, ...]:
-    """Clarabel retries of an LMI solve: its equilibration toggled, a larger static
-    regularisation, then ``more``."""
-    return ({"equilibrate_enable": not options.get("equilibrate_enable", True)},
-            {"static_regularization_constant": 1e-6}, *more)
 
 
 def _rescaled(res: dict[str, Any], congruence: bool, floor: float):

@@ -20,7 +20,7 @@ import scipy.linalg as sla
 
 from ...errors import SolverError, SystemError_
 from ...systems import PlantBlocks, statespace
-from ..conic import DIRECT_CLARABEL, SOLVED, get_sdp
+from ..conic import DIRECT_CLARABEL, SOLVED, clarabel_retries, get_sdp
 from ..conic import retry as retry_with
 from ..result import verify_controller
 from .algebra import (
@@ -37,7 +37,6 @@ from .algebra import (
     sym_from,
     transpose_plant,
 )
-from .gamma import _clarabel_retries
 from .structure import DesignPlant, Scaling, lmi_level0
 
 __all__ = ["Level", "ControllerProblem", "Walk", "controller_problem", "level_step",
@@ -80,7 +79,7 @@ def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver
         res["pattern_retry"] = True
     if solver == DIRECT_CLARABEL and (res["x"] is None or res["status"] not in SOLVED):
         again, extra = retry_with(lambda opts: sdp.solve(blocks, solver, opts), options,
-                                  _clarabel_retries(options),
+                                  clarabel_retries(options),
                                   lambda r: r["x"] is not None and r["status"] in SOLVED)
         if again is not None:
             res = {**again, "retry_options": extra}

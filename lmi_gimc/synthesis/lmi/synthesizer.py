@@ -73,10 +73,10 @@ class LmiSynthesizer:
 
     Notes
     -----
-    The compiled problems live in a module-level LRU cache keyed by the LMI sizes, which
-    depend on the dimensions and on the ranks of ``[B2ᵀ D12ᵀ]`` and ``[C2 D21]``; plants of
-    the same structure re-solve without canonicalisation (``info["compile_time"]`` then
-    only holds the parameter substitution).
+    The compiled problems live in the LRU cache of :mod:`lmi_gimc.synthesis.conic`, keyed by
+    the LMI sizes, which depend on the dimensions and on the ranks of ``[B2ᵀ D12ᵀ]`` and
+    ``[C2 D21]``; plants of the same structure re-solve without canonicalisation
+    (``info["compile_time"]`` then only holds the parameter substitution).
     """
 
     def __init__(self, n: int, nw: int, nu: int, nz: int, ny: int,
@@ -375,11 +375,9 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
     use_cache : bool, default True
         Reuse compiled cvxpy problems of the same sizes.
     interface : {"direct", "cvxpy"}, default "direct"
-        How Clarabel is called: ``"direct"`` hands it the conic data of the affine SDPs
-        (``A x + s = b``, PSD triangle cones) without cvxpy, which saves cvxpy's per-solve
-        parameter substitution and unpacking (~3 ms per SDP); ``"cvxpy"`` goes through
-        the DPP-compiled cvxpy problems. Same problem, same γ_opt to its accuracy
-        (tested). Every other solver always goes through cvxpy.
+        Clarabel gets the conic data directly (:class:`~lmi_gimc.synthesis.conic.ClarabelSDP`)
+        or through the DPP-compiled cvxpy problems (same γ_opt to its accuracy). Every
+        other solver goes through cvxpy.
     discrete_route : {"bilinear", "direct"}, default "bilinear"
         Discrete plants: ``"bilinear"`` designs on the Tustin continuous equivalent
         (:mod:`lmi_gimc.bilinear`, ``α = 2/dt``; the same closed-loop norms) and maps the
@@ -392,13 +390,10 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
     Design
         ``gamma_opt`` (the LMI infimum) with ``gamma_opt_accuracy``; the controller
         ``K`` (``u = K y``) for ``γ_b``, verified by :meth:`Design.from_controller`
-        (exact closed-loop norm ``gamma``, ``stable``). ``info`` holds solver, status,
-        iterations, ``compile_time``/``solve_time``/``verify_time`` (s), the passes, and the
-        conditioning figures (``cond_R``, ``cond_S``, ``cond_lyapunov``,
-        ``controller_norm_bound``, ``fastest_controller_pole``, ``controller_order``),
-        ``lmi_strictness`` (margin of the γ_opt LMIs: 0.0, non-strict),
-        ``lmi_strictness_controller`` (``eps``) and ``gamma_retry`` (None, or the first
-        failure and the options of the retry).
+        (exact closed-loop norm ``gamma``, ``stable``). ``info``: solver, status, timings
+        (s), the passes and bounds, the homotopy, conditioning (``cond_R`` or
+        ``cond_lyapunov``, ``controller_gain_bound``, ``fastest_controller_pole``,
+        ``controller_order``), ``gamma_retry``.
 
     Raises
     ------
@@ -407,8 +402,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
     InfeasibleError
         An explicit ``gamma`` below the optimum.
     SolverError
-        The solver did not reach an optimal solution (status, residuals and a hint), or
-        ``solver`` is not an installed SDP solver.
+        No optimal solution (status, residuals, a hint), or ``solver`` not installed.
     """
     syn = LmiSynthesizer.for_plant(
         P, nmeas, ncon, solver=solver, solver_options=solver_options, backoff=backoff,
