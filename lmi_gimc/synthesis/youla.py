@@ -1344,7 +1344,8 @@ def _linear_rows(compiled, T: np.ndarray):
 
 
 def _clarabel_data(prog: _Program, T: np.ndarray):
-    """``(P, q, A, b, cones)`` of the whole program for Clarabel, or None if empty.
+    """The whole program in Clarabel's form (:class:`~lmi_gimc.synthesis.conic.ConicData`),
+    or None if empty.
 
     Variables ``z = [x; aux; last]``: ``aux`` the per-frequency variables of a lifted LMI
     objective (:func:`_lifted_lmi_rows`), ``last`` the objective variable (β, t = β², or
@@ -1391,21 +1392,20 @@ def _clarabel_data(prog: _Program, T: np.ndarray):
     q = np.zeros(nvar)
     if prog.minimize:
         q[-1] = 1.0
-    return sp.csc_matrix((nvar, nvar)), q, A, b, cones
+    return ConicData(sp.csc_matrix((nvar, nvar)), q, A, b, cones)
 
 
-def _clarabel_run(data, solver_options):
+def _clarabel_run(data: ConicData, solver_options):
     """Solve with Clarabel (:func:`lmi_gimc.synthesis.conic.run_clarabel`), retrying with
     safer settings on a numerical failure.
 
     Returns ``(status, z, solve_time, retries, error)``; a bad option is returned at once
     as a :class:`SolverError` (no retries).
     """
-    Pq, q, A, b, cones = data
     base = dict(solver_options or {})
     attempts = [base] + [{**base, **r} for r in _CLARABEL_RETRIES]
     try:
-        run = run_clarabel(ConicData(Pq, q, A, b, cones), attempts)
+        run = run_clarabel(data, attempts)
     except SolverError as err:
         return "solver_error", None, 0.0, 0, err
     return run.status, run.x, run.solve_time, run.attempt, run.error
