@@ -48,6 +48,7 @@ Examples
 from __future__ import annotations
 
 import math
+import threading
 import time
 import warnings
 from collections import OrderedDict
@@ -573,38 +574,47 @@ def _unpack_duals(z, sizes: tuple[int, ...]) -> list[np.ndarray] | None:
     return out if k == z.size else None
 
 
+#: compiled SDPs by (thread, sizes, nvar, direct): a compiled problem holds the data of
+#: the solve in progress, so each thread has its own; the lock guards the dictionary
 _CACHE: OrderedDict[tuple, AffineSDP | ClarabelSDP] = OrderedDict()
 _CACHE_SIZE = 32
+_CACHE_LOCK = threading.Lock()
 
 
 def get_sdp(sizes: tuple[int, ...], nvar: int, use_cache: bool = True,
              solver: str = DEFAULT_SOLVER) -> tuple[AffineSDP | ClarabelSDP, bool]:
-    """A compiled SDP for these sizes (from the LRU cache when possible): a
-    :class:`ClarabelSDP` for ``solver=DIRECT_CLARABEL``, else an :class:`AffineSDP`.
+    """A compiled SDP for these sizes (from this thread's entries of the LRU cache when
+    possible; thread-safe): a :class:`ClarabelSDP` for ``solver=DIRECT_CLARABEL``, else an
+    :class:`AffineSDP`.
 
     Returns ``(sdp, cached)``.
     """
     direct = solver == DIRECT_CLARABEL
-    key = (tuple(int(m) for m in sizes), int(nvar), direct)
-    if use_cache and key in _CACHE:
-        _CACHE.move_to_end(key)
-        return _CACHE[key], True
-    sdp = (ClarabelSDP if direct else AffineSDP)(*key[:2])
+    shape = (tuple(int(m) for m in sizes), int(nvar))
+    key = (threading.get_ident(), *shape, direct)
+    with _CACHE_LOCK:
+        if use_cache and key in _CACHE:
+            _CACHE.move_to_end(key)
+            return _CACHE[key], True
+    sdp = (ClarabelSDP if direct else AffineSDP)(*shape)
     if use_cache:
-        _CACHE[key] = sdp
-        while len(_CACHE) > _CACHE_SIZE:
-            _CACHE.popitem(last=False)
+        with _CACHE_LOCK:
+            _CACHE[key] = sdp
+            while len(_CACHE) > _CACHE_SIZE:
+                _CACHE.popitem(last=False)
     return sdp, False
 
 
 def cached_sdps() -> list[AffineSDP | ClarabelSDP]:
     """The compiled SDPs in the cache, least recently used first (for inspection)."""
-    return list(_CACHE.values())
+    with _CACHE_LOCK:
+        return list(_CACHE.values())
 
 
 def clear_cache() -> None:
     """Forget every compiled SDP."""
-    _CACHE.clear()
+    with _CACHE_LOCK:
+        _CACHE.clear()
 
 
 def _sym(M: np.ndarray) -> np.ndarray:

@@ -489,7 +489,7 @@ def verify_level(cp: ControllerProblem, lvl: Level) -> str | None:
         try:
             lvl.K = _map_back(*lvl.raw, cp.D22, cp.scaling, cp.P.dt)
         except SystemError_ as err:
-            return f"SystemError_: {err}"
+            return f"LinearSystemError: {err}"
     if lvl.verification is None:
         v = verify_controller(cp.P, lvl.K, cp.nmeas, cp.ncon)
         lvl.verification = v
