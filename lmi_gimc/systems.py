@@ -35,6 +35,7 @@ __all__ = [
     "stability_margin",
     "balance_plant",
     "balance_states",
+    "bordered_scaling",
     "balance_io",
     "statespace",
     "ss_matrices",
@@ -345,6 +346,18 @@ def _pow2(x: np.ndarray) -> np.ndarray:
     return 2.0 ** np.round(np.log2(x))
 
 
+def bordered_scaling(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """State scalings balancing the magnitudes ``[[|A|, |B|], [|C|, 0]]``: the state part
+    of :func:`scipy.linalg.matrix_balance` (no permutation) on the bordered square."""
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    M = np.zeros((n + m + p, n + m + p))
+    M[:n, :n] = np.abs(A)
+    M[:n, n:n + m] = np.abs(B)
+    M[n + m:, :n] = np.abs(C)
+    _, (sc, _) = sla.matrix_balance(M, permute=False, separate=True)
+    return sc[:n].astype(float)
+
+
 def balance_states(b: PlantBlocks) -> tuple[PlantBlocks, np.ndarray]:
     """Diagonal state similarity ``x = diag(t) x̃`` balancing ``[[|A|, |B|], [|C|, 0]]``.
 
@@ -356,15 +369,7 @@ def balance_states(b: PlantBlocks) -> tuple[PlantBlocks, np.ndarray]:
     n = b.n
     if n == 0:
         return b, np.ones(0)
-    B = np.hstack([b.B1, b.B2])
-    C = np.vstack([b.C1, b.C2])
-    m, p = B.shape[1], C.shape[0]
-    M = np.zeros((n + m + p, n + m + p))
-    M[:n, :n] = np.abs(b.A)
-    M[:n, n:n + m] = np.abs(B)
-    M[n + m:, :n] = np.abs(C)
-    _, (sc, _) = sla.matrix_balance(M, permute=False, separate=True)
-    t = sc[:n].astype(float)
+    t = bordered_scaling(b.A, np.hstack([b.B1, b.B2]), np.vstack([b.C1, b.C2]))
     t = _pow2(t / np.sqrt(float(np.max(t)) * float(np.min(t))))
     ti = 1.0 / t
     return PlantBlocks(b.A * ti[:, None] * t[None, :], b.B1 * ti[:, None], b.B2 * ti[:, None],

@@ -53,6 +53,7 @@ from ..errors import AssumptionError, LmiGimcError, SolverError, SystemError_
 from ..systems import (
     PlantBlocks,
     as_statespace,
+    bordered_scaling,
     is_continuous,
     lft,
     partition,
@@ -98,13 +99,7 @@ def h2_norm(sys) -> float:
 def _balanced(A, B, C):
     """``(T⁻¹AT, T⁻¹B, CT)`` for the diagonal power-of-two ``T`` balancing the bordered
     magnitudes ``[[|A|, |B|], [|C|, 0]]`` (exact in floating point)."""
-    n, m, p = A.shape[0], B.shape[1], C.shape[0]
-    M = np.zeros((n + m + p, n + m + p))
-    M[:n, :n] = np.abs(A)
-    M[:n, n:n + m] = np.abs(B)
-    M[n + m:, :n] = np.abs(C)
-    _, (sc, _) = sla.matrix_balance(M, permute=False, separate=True)
-    t = 2.0 ** np.round(np.log2(sc[:n]))
+    t = 2.0 ** np.round(np.log2(bordered_scaling(A, B, C)))
     return A / t[:, None] * t[None, :], B / t[:, None], C * t[None, :]
 
 

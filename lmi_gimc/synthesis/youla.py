@@ -120,6 +120,7 @@ from ..errors import InfeasibleError, ProblemError, SolverError, SystemError_
 from ..systems import (
     PlantBlocks,
     as_statespace,
+    bordered_scaling,
     frequency_response,
     is_continuous,
     is_stable,
@@ -545,15 +546,9 @@ def _sub(S: ct.StateSpace, rows, cols) -> ct.StateSpace:
 def _balance(S: ct.StateSpace) -> ct.StateSpace:
     """``S`` on the state basis balancing ``[[|A|, |B|], [|C|, 0]]`` (powers of two)."""
     A, B, C, D = ss_matrices(S)
-    n, m, p = A.shape[0], B.shape[1], C.shape[0]
-    if n == 0:
+    if A.shape[0] == 0:
         return S
-    M = np.zeros((n + m + p, n + m + p))
-    M[:n, :n] = np.abs(A)
-    M[:n, n:n + m] = np.abs(B)
-    M[n + m:, :n] = np.abs(C)
-    _, (sc, _) = sla.matrix_balance(M, permute=False, separate=True)
-    t = 2.0 ** np.round(np.log2(sc[:n]))
+    t = 2.0 ** np.round(np.log2(bordered_scaling(A, B, C)))
     return statespace(A / t[:, None] * t[None, :], B / t[:, None], C * t[None, :], D, S.dt)
 
 
