@@ -27,11 +27,11 @@ from typing import Any
 import numpy as np
 
 from .errors import OptionError
-from .gimc import json_number
 from .gimc_design import problem_plant
 from .outcome import STATUSES, Outcome, attempt, design_status, one_line
 from .pipeline import design_problem
 from .problem import Problem
+from .serialize import to_jsonable
 from .synthesis import METHODS, Design, hinfsyn
 
 __all__ = [
@@ -128,22 +128,12 @@ class CompareRow:
         for key in ("method", "base_method", "status", "reason", "gamma_claimed",
                     "gamma_opt_accuracy", "gamma_target", "gamma_exact", "stable", "order",
                     "fastest_pole", "gap"):
-            out[key] = _json_value(getattr(self, key))
-        out["conditions"] = {k: _json_value(v) for k, v in self.conditions.items()}
+            out[key] = to_jsonable(getattr(self, key))
+        out["conditions"] = {k: to_jsonable(v) for k, v in self.conditions.items()}
         for key in (*_TIMES, "total_time", "regularized"):
-            out[key] = _json_value(getattr(self, key))
+            out[key] = to_jsonable(getattr(self, key))
         out["warnings"] = list(self.warnings)
         return out
-
-
-def _json_value(x):
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return json_number(float(x))
-    return x
 
 
 def as_float(x) -> float:

@@ -25,6 +25,7 @@ import numpy as np
 
 from .errors import SystemError_
 from .norms import hinf_norm
+from .serialize import json_number
 from .systems import (
     as_statespace,
     frequency_response,
@@ -177,13 +178,6 @@ def disturbance_rejection_db(loop: GimcLoop, omega) -> np.ndarray:
     s = np.linalg.svd(H, compute_uv=False)[:, 0]
     with np.errstate(divide="ignore"):
         return 20 * np.log10(s)
-
-
-def json_number(x):
-    """``x`` for JSON: NaN becomes None and ±inf the strings ``"inf"``/``"-inf"``."""
-    if isinstance(x, float) and (math.isnan(x) or math.isinf(x)):
-        return None if math.isnan(x) else ("inf" if x > 0 else "-inf")
-    return x
 
 
 @dataclass(frozen=True)

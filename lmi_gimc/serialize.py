@@ -16,7 +16,7 @@ from typing import Any
 import control as ct
 import numpy as np
 
-__all__ = ["to_jsonable", "statespace_dict"]
+__all__ = ["to_jsonable", "statespace_dict", "json_number"]
 
 
 def statespace_dict(sys: ct.StateSpace) -> dict[str, Any]:
@@ -35,6 +35,12 @@ def _number(x: float) -> Any:
     if math.isinf(x):
         return "inf" if x > 0 else "-inf"
     return x
+
+
+def json_number(x):
+    """``x`` for JSON: a float NaN becomes None and ±inf the strings ``"inf"``/``"-inf"``;
+    anything else is returned as it is."""
+    return _number(x) if isinstance(x, float) else x
 
 
 def to_jsonable(obj: Any) -> Any:
