@@ -20,6 +20,9 @@ Controller files and sampled implementations
     save_controller, load_controller, export_design, discrete_implementation
 Errors
     LmiGimcError, ProblemError, AssumptionError, SolverError, InfeasibleError, ...
+Multiobjective synthesis
+    multiobjective(P, nmeas, ncon, minimize=Hinf(...) | H2(...), constraints=[...],
+    region=Region(...)), MultiobjectiveDesign
 """
 
 from __future__ import annotations
@@ -52,6 +55,7 @@ from .pipeline import MixedSensitivityDesign, design_problem
 from .problem import Problem, load_problem, problem_from_dict
 from .sweep import parse_param_spec, run_sweep
 from .synthesis import Design, hinfsyn, verify_controller
+from .synthesis.multiobjective import H2, Hinf, MultiobjectiveDesign, Region, multiobjective
 from .synthesis.youla import (
     DCGain,
     HighFrequencyGain,
@@ -126,4 +130,10 @@ __all__ = [
     "InfeasibleError",
     "VerificationError",
     "OptionError",
+    # multiobjective synthesis (H∞/H2 channels, pole regions)
+    "multiobjective",
+    "Hinf",
+    "H2",
+    "Region",
+    "MultiobjectiveDesign",
 ]

@@ -1,0 +1,355 @@
+"""Multiobjective synthesis entry point: specifications -> verified design."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ...errors import OptionError, SolverError, VerificationError
+from ...systems import (
+    PlantBlocks,
+    balance_io,
+    balance_states,
+    lft,
+    partition,
+    ss_matrices,
+    stability_margin,
+    statespace,
+)
+from ..result import Design, verify_controller
+from . import passes, program
+from .recovery import (
+    ControllerMatrices,
+    feedforward_controller,
+    is_feedforward,
+    project_feedthrough,
+    recover_controller,
+    with_d22,
+)
+from .regions import Region, region_lmis, region_violation
+from .result import ChannelResult, MultiobjectiveDesign
+from .specs import H2, ChannelBlocks, Hinf, channel_blocks
+from .verification import NORM_RTOL, check_channel, check_region
+
+__all__ = ["multiobjective", "METHODS"]
+
+METHODS = ("lmi",)
+
+#: Clarabel options used unless the caller overrides them: the iterate of an
+#: "InsufficientProgress" stop is returned (as optimal_inaccurate); every controller is
+#: verified independently, and the passes keep only the lowest optimum.
+_DEFAULT_OPTIONS = {"max_iter": 400, "accept_unknown": True, "chordal_decomposition_enable": False}
+
+_NOTE = ("one common Lyapunov matrix for every specification (Scherer-Gahinet-Chilali): "
+         "the optimum is an upper bound on the true multiobjective optimum (conservative); "
+         "exact for a single specification without a pole region")
+
+
+def _specs(minimize, constraints) -> list:
+    if not isinstance(minimize, Hinf | H2):
+        raise OptionError(f"minimize: expected lmi_gimc.Hinf(...) or lmi_gimc.H2(...), got "
+                          f"{type(minimize).__name__}")
+    if minimize.bound is not None:
+        raise OptionError(f"minimize: the objective {minimize.label} takes no bound (give "
+                          "the bound to a constraint instead)")
+    if isinstance(constraints, Hinf | H2):
+        constraints = [constraints]
+    out = [minimize]
+    for k, spec in enumerate(constraints or ()):
+        if not isinstance(spec, Hinf | H2):
+            raise OptionError(f"constraints[{k}]: expected Hinf(...) or H2(...), got "
+                              f"{type(spec).__name__}")
+        if spec.bound is None:
+            raise OptionError(f"constraints[{k}]: {spec.label} needs a bound")
+        out.append(spec)
+    return out
+
+
+def _options(method, backoff, solver, region) -> str:
+    if method not in METHODS:
+        raise OptionError(f"method: {method!r} is not available; choose one of {list(METHODS)}")
+    if not (isinstance(backoff, int | float) and math.isfinite(backoff) and 0 < backoff < 1):
+        raise OptionError(f"backoff must be in (0, 1), got {backoff!r}")
+    if region is not None and not isinstance(region, Region):
+        raise OptionError(f"region: expected lmi_gimc.Region(...) or None, got "
+                          f"{type(region).__name__}")
+    name = str(solver).upper()
+    available = program.sdp_solvers()
+    if name not in available:
+        raise OptionError(f"solver: {solver!r} is not an installed cvxpy SDP solver; "
+                          f"installed: {available}")
+    return name
+
+
+def _scaled(b: PlantBlocks, scale: bool):
+    """Balanced blocks with ``D22 = 0``, the scaled ``D22`` and the i/o scalings."""
+    su, sy = np.ones(b.nu), np.ones(b.ny)
+    if scale:
+        b, _ = balance_states(b)
+        b, su, sy = balance_io(b)
+    return replace(b, D22=np.zeros_like(b.D22)), b.D22, su, sy
+
+
+def _form(b: PlantBlocks, region: Region | None, formulation: str) -> str:
+    """``"feedforward"`` when ``D21`` is invertible and ``A − B1 D21⁻¹ C2`` has its
+    eigenvalues strictly inside the stability region and the pole region, else ``"full"``."""
+    if formulation not in ("auto", "full", "feedforward"):
+        raise OptionError(f"formulation must be 'auto', 'full' or 'feedforward', got "
+                          f"{formulation!r}")
+    if formulation == "full":
+        return "full"
+    ev = is_feedforward(b)
+    ok = ev is not None
+    if ok:
+        scale = np.maximum(np.abs(ev), 1e-300)
+        stab = ev.real if not b.dt else np.abs(ev) - 1
+        ok = bool(np.all(stab < -1e-6 * (1 if b.dt else scale)))
+        if ok and region is not None:
+            ok = bool(np.all(region_violation(region, ev, b.dt) < -1e-6 * scale))
+    if formulation == "feedforward" and not ok:
+        raise OptionError("formulation='feedforward' needs D21 square invertible and the "
+                          "eigenvalues of A - B1 D21^-1 C2 strictly inside the stability "
+                          "region and the pole region")
+    return "feedforward" if ok else "full"
+
+
+def _controller(form: str, bs: PlantBlocks, D22s, su, sy, chans: list[ChannelBlocks],
+                values: dict):
+    """Recover K (user's units) from the stage-2 variables of the scaled plant."""
+    if not bs.dt:
+        pairs = [(ch.D12, ch.D21) for ch in chans if isinstance(ch.spec, H2)]
+        values = {**values, "Dh": project_feedthrough(values["Dh"], pairs)}
+    recover = recover_controller if form == "full" else feedforward_controller
+    Km = with_d22(recover(bs, values), D22s)
+    K = statespace(Km.AK, Km.BK * sy[None, :], su[:, None] * Km.CK,
+                   su[:, None] * Km.DK * sy[None, :], bs.dt)
+    return K, Km
+
+
+def _subplant(P, nmeas: int, ncon: int, ch: ChannelBlocks):
+    """P restricted to the channel's ``w`` inputs and ``z`` outputs (plus u, y)."""
+    A, B, C, D = ss_matrices(P)
+    nw, nz = P.ninputs - ncon, P.noutputs - nmeas
+    cols = list(ch.w) + list(range(nw, P.ninputs))
+    rows = list(ch.z) + list(range(nz, P.noutputs))
+    return statespace(A, B[:, cols], C[rows, :], D[np.ix_(rows, cols)], P.dt)
+
+
+def _levels(specs, first=None) -> list:
+    """SDP levels: γ for H∞, ν² for H2 (``first`` replaces the objective's)."""
+    out = [s.bound if isinstance(s, Hinf) else s.bound**2 for s in specs[1:]]
+    if first is not None:
+        out.insert(0, first if isinstance(specs[0], Hinf) else first**2)
+    return out
+
+
+def _accuracy(ps: passes.PassesResult, optimum: float, is_h2: bool, pass_rtol: float) -> float:
+    """Change of the optimum over the last pass (objective units), at least
+    ``max(pass_rtol, 1e-7)·optimum``: the agreement of the passes, not a certified bound."""
+    lv = ps.levels
+    change = abs(lv[-1] - lv[-2]) if len(lv) > 1 else abs(lv[-1])
+    if is_h2:
+        change = change / (2 * max(optimum, 1e-300))
+    return float(max(change, max(pass_rtol, 1e-7) * optimum))
+
+
+@dataclass(frozen=True)
+class _Setup:
+    """Everything fixed before the SDPs: the user's problem and its scaled blocks."""
+
+    P: Any
+    nmeas: int
+    ncon: int
+    specs: list
+    user_chans: list[ChannelBlocks]
+    region: Region | None
+    parts: list
+    solver: str
+    options: dict[str, Any]
+    form: str
+    bs: PlantBlocks
+    D22s: np.ndarray
+    su: np.ndarray
+    sy: np.ndarray
+
+
+def _setup(P, nmeas, ncon, minimize, constraints, region, method, backoff, solver,
+           solver_options, scale, formulation) -> _Setup:
+    specs = _specs(minimize, constraints)
+    name = _options(method, backoff, solver, region)
+    opts = {**(_DEFAULT_OPTIONS if name == "CLARABEL" else {}), **(solver_options or {})}
+    b = partition(P, nmeas, ncon)
+    wheres = ["minimize"] + [f"constraints[{k}]" for k in range(len(specs) - 1)]
+    user_chans = [channel_blocks(s, b, where=w) for s, w in zip(specs, wheres, strict=True)]
+    parts = [] if region is None else region_lmis(region, b.dt)
+    bs, D22s, su, sy = _scaled(b, scale)
+    form = _form(bs, region, formulation)
+    return _Setup(P, int(nmeas), int(ncon), specs, user_chans, region, parts, name, opts,
+                  form, bs, D22s, su, sy)
+
+
+def _objective(st: _Setup, K, CL, target: float):
+    """The objective's ChannelResult and, for H∞, its Design (one exact norm for both)."""
+    ch = st.user_chans[0]
+    if isinstance(ch.spec, H2):
+        return check_channel(CL, ch, "objective", target), None, None
+    Pc = _subplant(st.P, st.nmeas, st.ncon, ch)
+    v = verify_controller(Pc, K, st.nmeas, st.ncon)
+    ok = bool(v["stable"] and v["gamma"] <= target * (1 + NORM_RTOL))
+    return ChannelResult(ch.spec, "objective", float(target), v["gamma"],
+                         v["peak_frequency"], ok), Pc, v
+
+
+def _deliver(st: _Setup, ps: passes.PassesResult, optimum: float, accuracy: float,
+             attempt: tuple[int, str, float], strictness: float, kappa_max: float,
+             t_start: float) -> MultiobjectiveDesign:
+    """Stage 2 at ``(1 + backoff)·optimum``, the controller, and its verification.
+
+    ``attempt = (coordinates, conditioning, backoff)``: the index into
+    ``ps.coordinates`` and the controller-stage options.
+    """
+    which, conditioning, backoff = attempt
+    bs, lyapunov = ps.coordinates[which]
+    chans = [channel_blocks(s, bs) for s in st.specs]
+    target = (1 + backoff) * optimum
+    margin = strictness * max(1.0, ps.stage.level)
+    tau = 10.0 * max([1.0] + [float(np.max(np.linalg.eigvalsh(v))) for v in lyapunov.values()])
+    s2 = program.solve_controller(st.form, bs, chans, _levels(st.specs, target), st.parts,
+                                  st.solver, st.options, margin=margin, kappa_max=kappa_max,
+                                  tau=tau, objective=conditioning)
+    K, Km = _controller(st.form, bs, st.D22s, st.su, st.sy, chans, s2.values)
+    t0 = time.perf_counter()
+    CL = lft(st.P, K, st.nmeas, st.ncon)
+    stable = bool(stability_margin(CL) > 0)
+    obj, Pc, v = _objective(st, K, CL, target)
+    cons = tuple(check_channel(CL, ch, "constraint", s.bound)
+                 for ch, s in zip(st.user_chans[1:], st.specs[1:], strict=True))
+    reg = None if st.region is None else check_region(st.region, CL)
+    info = _info(ps, s2, Km, time.perf_counter() - t0, t_start, st)
+    info.update(backoff=backoff, conditioning=conditioning, coordinates=which)
+    design = None if Pc is None else Design.from_controller(
+        "multiobjective-lmi", Pc, st.nmeas, st.ncon, K, gamma_opt=optimum,
+        gamma_opt_accuracy=accuracy, gamma_target=target, info=dict(info), verification=v)
+    return MultiobjectiveDesign("lmi", st.P, st.nmeas, st.ncon, K, CL, stable, optimum,
+                                accuracy, target, obj, cons, reg, design, info)
+
+
+def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region=None,
+                   method: str = "lmi", backoff: float = 0.01, solver: str = "CLARABEL",
+                   solver_options: dict[str, Any] | None = None, scale: bool = True,
+                   strictness: float = 1e-8, kappa_max: float = 10.0,
+                   formulation: str = "auto", conditioning: str = "kappa",
+                   max_passes: int = 6, pass_rtol: float = 1e-7) -> MultiobjectiveDesign:
+    """Minimise one channel's H∞ or H2 norm subject to H∞/H2 bounds and a pole region.
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Generalized plant, inputs ``[w; u]``, outputs ``[z; y]``, continuous or discrete.
+    nmeas, ncon : int
+        Number of measurements ``y`` (last outputs) and controls ``u`` (last inputs).
+    minimize : Hinf or H2
+        The objective channel, without a bound.
+    constraints : sequence of Hinf / H2, optional
+        Channels with bounds: ``‖T_zw‖∞ ≤ bound`` or ``‖T_zw‖₂ ≤ bound``.
+    region : Region, optional
+        Every closed-loop pole (plant and controller states) inside it.
+    method : {"lmi"}
+        Scherer–Gahinet–Chilali state-space LMIs with a common Lyapunov matrix: the
+        result is conservative (see :class:`MultiobjectiveDesign`).
+    backoff : float, default 0.01
+        The controller is designed at ``(1 + backoff)·optimum`` (the optimum is reached
+        only in the limit of controllers with unbounded gains). If that controller cannot be
+        built or does not verify, other coordinates, the other ``conditioning`` and then
+        ``4·backoff`` are tried (``info["backoff"]``, ``info["controller_attempts"]``).
+    solver, solver_options
+        An installed cvxpy SDP solver (default Clarabel) and its options.
+    scale : bool, default True
+        Balance states and the u/y scalings before building the LMIs (undone in K).
+    strictness : float, default 1e-8
+        Margin of the controller-stage LMIs, relative to ``max(1, optimum level)``.
+    kappa_max : float, default 10
+        Cap on the conditioning variable the controller stage maximises.
+    formulation : {"auto", "full", "feedforward"}
+        ``"auto"``: the reduced disturbance-feedforward LMIs when they apply (module
+        docstring of :mod:`.sgc`), else the full SGC variables.
+    conditioning : {"kappa", "none"}
+        Controller stage: maximise ``κ`` with ``eig(XY) ≥ κ²`` (full) or ``Y ⪰ κI``
+        (feedforward), or solve for a feasible point only.
+    max_passes, pass_rtol
+        Rescaling passes of the optimum (:mod:`.passes`) and their relative stopping rule.
+
+    Returns
+    -------
+    MultiobjectiveDesign
+        Controller ``K`` (``u = K y``, full order), closed loop ``lft(P, K)`` and, for
+        every channel, the exact norm beside its level; the region check; ``design``.
+
+    Raises
+    ------
+    OptionError
+        A bad argument (named).
+    InfeasibleError
+        No controller meets the constraints with a common Lyapunov matrix (the exact
+        problem may still be feasible).
+    SolverError, VerificationError
+        The solver failed, or no controller built verifies.
+    """
+    t_start = time.perf_counter()
+    st = _setup(P, nmeas, ncon, minimize, constraints, region, method, backoff, solver,
+                solver_options, scale, formulation)
+    ps = passes.optimum_passes(st.form, st.bs, st.specs, _levels(st.specs), st.parts,
+                               st.solver, st.options, max_passes=max_passes,
+                               pass_rtol=pass_rtol)
+    is_h2 = isinstance(st.specs[0], H2)
+    optimum = math.sqrt(max(ps.stage.level, 0.0)) if is_h2 else ps.stage.level
+    accuracy = _accuracy(ps, optimum, is_h2, pass_rtol)
+    failures = []
+    for attempt in _attempts(conditioning, backoff):
+        try:
+            out = _deliver(st, ps, optimum, accuracy, attempt, strictness, kappa_max, t_start)
+        except SolverError as err:
+            failures.append(f"{attempt}: {err}")
+            continue
+        if out.verified:
+            out.info["controller_attempts"] = failures
+            return out
+        failures.append(f"{attempt}: {_failure(out)}")
+    raise VerificationError("no controller verified: " + " | ".join(failures),
+                            status="not_verified", details={"optimum": optimum},
+                            hint="a larger backoff, or looser constraints")
+
+
+def _attempts(conditioning: str, backoff: float) -> list[tuple[int, str, float]]:
+    """Controller-stage attempts in order: ``(coordinates, conditioning, backoff)``; the
+    next is tried only when the previous one fails or does not verify."""
+    other = "none" if conditioning == "kappa" else "kappa"
+    big = min(4 * backoff, 0.5)
+    return [(0, conditioning, backoff), (1, conditioning, backoff), (0, other, backoff),
+            (1, other, backoff), (0, conditioning, big), (1, conditioning, big)]
+
+
+def _info(ps: passes.PassesResult, s2, Km: ControllerMatrices, t_verify, t_start,
+          st: _Setup) -> dict:
+    solve = ps.solve_time + s2.stats["solve_time"]
+    total_sdp = ps.total_time + s2.stats["total_time"]
+    return {"method": "sgc", "formulation": st.form,
+            "conservative": len(st.specs) > 1 or st.region is not None, "note": _NOTE,
+            "passes": list(ps.levels), "stage1": dict(ps.stage.stats),
+            "stage2": dict(s2.stats), "kappa": s2.kappa, "cond_factor": Km.cond_factor,
+            "solve_time": solve, "compile_time": total_sdp - solve, "verify_time": t_verify,
+            "total_time": time.perf_counter() - t_start}
+
+
+def _failure(out: MultiobjectiveDesign) -> str:
+    bad = [f"{c.spec.label}: exact {c.norm:.6g} > level {c.bound:.6g}"
+           for c in out.channels if not c.satisfied]
+    if not out.stable:
+        bad.insert(0, "closed loop unstable")
+    if out.region is not None and not out.region.satisfied:
+        bad.append(f"pole outside {out.region.description} by {out.region.max_violation:.3g}")
+    return "the recovered controller does not verify: " + "; ".join(bad)

@@ -1,0 +1,180 @@
+"""The two semidefinite programs of the SGC route, built and solved with cvxpy.
+
+Stage 1 (the optimum): minimise the objective level ``t`` (``γ`` of an H∞ objective,
+``ν²`` of an H2 objective) subject to every specification's LMI, non-strict.
+
+Stage 2 (the delivered controller): the objective held at a level above the optimum, every
+LMI strict by a margin relative to its size at the stage-1 solution, and
+``[[Y, κI], [κI, X]] ⪰ 0`` with ``κ`` maximised (at most ``kappa_max``; ``X, Y ⪯ τI``
+keeps the program bounded). ``eig(X Y) ≥ κ²`` keeps ``I − X Y`` far from singular, the
+division the controller recovery makes (:mod:`.recovery`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+
+from ...errors import InfeasibleError, OptionError, SolverError
+from ...systems import PlantBlocks
+from . import sgc
+from .specs import H2, ChannelBlocks
+
+__all__ = ["StageResult", "build_lmis", "solve_optimum", "solve_controller", "sdp_solvers"]
+
+_SOLVED = ("optimal", "optimal_inaccurate")
+
+
+@dataclass(frozen=True)
+class StageResult:
+    """One solved stage: the objective level ``t``, the variables, the relative
+    infeasibility of the solution (largest ``max(0, −λ_min(sign·M))/max(1, ‖M‖)`` over
+    the LMIs ``M``: the solver's accuracy, as the solution itself shows it) and the
+    solver's figures."""
+
+    level: float
+    values: dict[str, np.ndarray]
+    residual: float
+    kappa: float | None
+    stats: dict[str, Any] = field(default_factory=dict)
+
+
+def sdp_solvers() -> list[str]:
+    """Installed cvxpy solvers that accept semidefinite constraints."""
+    from cvxpy.reductions.solvers.defines import SOLVER_MAP_CONIC
+
+    out = []
+    for name in cp.installed_solvers():
+        cls = SOLVER_MAP_CONIC.get(name)
+        names = {c.__name__ for c in getattr(cls, "SUPPORTED_CONSTRAINTS", [])}
+        if names & {"PSD", "SvecPSD"}:
+            out.append(name)
+    return out
+
+
+def make_variables(form: str, b: PlantBlocks):
+    """``form="full"``: the SGC variables; ``"feedforward"``: ``(Y, Ĉ, D̂)`` only."""
+    make = sgc.sgc_variables if form == "full" else sgc.feedforward_variables
+    return make(b.n, b.nu, b.ny)
+
+
+def build_lmis(v, b: PlantBlocks, channels: list[ChannelBlocks],
+               levels: list, parts: list[tuple[np.ndarray, np.ndarray]]):
+    """Every specification's LMI on the common Lyapunov matrix.
+
+    ``levels[k]`` is the level of ``channels[k]``: ``γ`` (H∞) or ``ν²`` (H2), a number or
+    a cvxpy scalar. Returns ``(lmis, extra)``: the :class:`sgc.Lmi` list and the other
+    constraints (H2 traces; zero closed-loop feedthrough of continuous H2 channels).
+    """
+    discrete = bool(b.dt)
+    Abar, Pbar = v.loop(b)
+    lmis = [sgc.Lmi("lyapunov", (Pbar + Pbar.T) / 2, +1)]
+    extra = []
+    for k, (ch, level) in enumerate(zip(channels, levels, strict=True)):
+        Bbar, Cbar, Dbar = v.channel(b, ch)
+        name = f"{k}:{ch.spec.label}"
+        if isinstance(ch.spec, H2):
+            m = ch.B1.shape[1]
+            Z = cp.Variable((m, m), symmetric=True)
+            lmis += sgc.h2_lmis(Abar, Pbar, Bbar, Cbar, Dbar, Z, discrete, name)
+            extra.append(cp.trace(Z) <= level)
+            if not discrete and np.any(ch.D12) and np.any(ch.D21):
+                extra.append(ch.D12 @ v.Dh @ ch.D21 == 0)
+        else:
+            lmis += sgc.hinf_lmis(Abar, Pbar, Bbar, Cbar, Dbar, level, discrete, name)
+    for j, (L, M) in enumerate(parts):
+        lmis.append(sgc.region_lmi(Abar, Pbar, L, M, f"region {j}"))
+    return lmis, extra
+
+
+def _attempts(solver: str, options: dict[str, Any]) -> list[dict[str, Any]]:
+    """The options of the first solve and of its retries after a solver failure.
+
+    Clarabel's chordal decomposition splits an LMI with zero blocks into smaller cones; on
+    some of these programs it is what fails, on others what succeeds, so a failed solve is
+    repeated with it toggled, then with a 100× larger static regularisation of the KKT
+    system (which rescues factorisations of badly scaled data).
+    """
+    if solver != "CLARABEL":
+        return [options]
+    chordal = bool(options.get("chordal_decomposition_enable", True))
+    return [options, {**options, "chordal_decomposition_enable": not chordal},
+            {**options, "static_regularization_constant": 1e-6}]
+
+
+def _solve(problem: cp.Problem, solver: str, options: dict[str, Any], what: str) -> dict:
+    """Solve (with one retry, :func:`_attempts`); the solver's figures.
+
+    Raises InfeasibleError (infeasible at the last attempt) or SolverError.
+    """
+    t0 = time.perf_counter()
+    failures = []
+    for k, opts in enumerate(_attempts(solver, options)):
+        try:
+            problem.solve(solver=solver, **opts)
+        except cp.error.SolverError as err:
+            failures.append(str(err))
+            continue
+        except (TypeError, ValueError) as err:
+            raise OptionError(f"solver_options: {solver} rejects them: {err}") from err
+        if problem.status in _SOLVED:
+            st = problem.solver_stats
+            return {"status": problem.status, "solver": solver, "attempt": k,
+                    "total_time": time.perf_counter() - t0, "solve_time": st.solve_time,
+                    "iterations": st.num_iters}
+        failures.append(problem.status)
+    details = {"failures": failures, "total_time": time.perf_counter() - t0}
+    if failures[-1] in ("infeasible", "infeasible_inaccurate"):
+        raise InfeasibleError(f"{what}: the LMIs are infeasible", status=failures[-1],
+                              details=details)
+    raise SolverError(f"{what}: {solver} did not return a solution ({failures[-1]})",
+                      status="solver_error", details=details,
+                      hint="solver_options (e.g. max_iter), a larger backoff, or solver='SCS'")
+
+
+def _residual(lmis: list[sgc.Lmi]) -> float:
+    worst = 0.0
+    for lmi in lmis:
+        w = np.linalg.eigvalsh(lmi.sign * np.asarray(lmi.expr.value, dtype=float))
+        scale = max(1.0, float(np.max(np.abs(w))))
+        worst = max(worst, -float(w[0]) / scale)
+    return worst
+
+
+def solve_optimum(form: str, b: PlantBlocks, channels: list[ChannelBlocks],
+                  constraint_levels: list, parts, solver: str, options: dict[str, Any]
+                  ) -> StageResult:
+    """Stage 1: the least objective level; ``channels[0]`` is the objective."""
+    v = make_variables(form, b)
+    t = cp.Variable()
+    lmis, extra = build_lmis(v, b, channels, [t] + list(constraint_levels), parts)
+    problem = cp.Problem(cp.Minimize(t), [lmi.constraint() for lmi in lmis] + extra)
+    stats = _solve(problem, solver, options, "multiobjective optimum")
+    return StageResult(float(t.value), v.values(), _residual(lmis), None, stats)
+
+
+def solve_controller(form: str, b: PlantBlocks, channels: list[ChannelBlocks], levels: list,
+                     parts, solver: str, options: dict[str, Any], *, margin: float,
+                     kappa_max: float, tau: float, objective: str = "kappa") -> StageResult:
+    """Stage 2: strict LMIs at the given levels (all numbers), ``κ`` maximised."""
+    v = make_variables(form, b)
+    lmis, extra = build_lmis(v, b, channels, list(levels), parts)
+    cons = [lmi.constraint(margin) for lmi in lmis] + extra
+    kappa = cp.Variable()
+    eye = np.eye(b.n)
+    goal = cp.Minimize(0)
+    if objective == "kappa" and form == "full":
+        cons.append(sgc.coupling_lmi(v, kappa).constraint())
+        cons += [kappa <= kappa_max, v.X << tau * eye, v.Y << tau * eye]
+        goal = cp.Maximize(kappa)
+    elif objective == "kappa":
+        cons += [v.Y >> kappa * eye, kappa <= kappa_max, v.Y << tau * eye]
+        goal = cp.Maximize(kappa)
+    problem = cp.Problem(goal, cons)
+    stats = _solve(problem, solver, options, "multiobjective controller")
+    kap = None if kappa.value is None else float(kappa.value)
+    return StageResult(float(levels[0]), v.values(), _residual(lmis), kap, stats)
