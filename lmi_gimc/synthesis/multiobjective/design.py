@@ -147,11 +147,18 @@ def _levels(specs, first=None) -> list:
     return out
 
 
+#: stated relative accuracy of an optimum that no second pass confirms
+UNCONFIRMED_RTOL = 0.05
+
+
 def _accuracy(ps: passes.PassesResult, optimum: float, is_h2: bool, pass_rtol: float) -> float:
-    """Change of the optimum over the last pass (objective units), at least
-    ``max(pass_rtol, 1e-7)·optimum``: the agreement of the passes, not a certified bound."""
-    lv = ps.levels
-    change = abs(lv[-1] - lv[-2]) if len(lv) > 1 else abs(lv[-1])
+    """Spread of the two lowest pass optima (objective units), at least
+    ``max(pass_rtol, 1e-7)·optimum``; :data:`UNCONFIRMED_RTOL` relative with one pass.
+    The agreement of the passes, not a certified bound."""
+    lv = sorted(ps.levels)
+    if len(lv) < 2:
+        return float(UNCONFIRMED_RTOL * optimum)
+    change = lv[1] - lv[0]
     if is_h2:
         change = change / (2 * max(optimum, 1e-300))
     return float(max(change, max(pass_rtol, 1e-7) * optimum))
@@ -265,7 +272,8 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
         The controller is designed at ``(1 + backoff)·optimum`` (the optimum is reached
         only in the limit of controllers with unbounded gains). If that controller cannot be
         built or does not verify, other coordinates, the other ``conditioning`` and then
-        ``4·backoff`` are tried (``info["backoff"]``, ``info["controller_attempts"]``).
+        ``4·backoff`` and ``20·backoff`` (at most 0.5) are tried (``info["backoff"]``,
+        ``info["controller_attempts"]``).
     solver, solver_options
         An installed cvxpy SDP solver (default Clarabel) and its options.
     scale : bool, default True
@@ -328,9 +336,11 @@ def _attempts(conditioning: str, backoff: float) -> list[tuple[int, str, float]]
     """Controller-stage attempts in order: ``(coordinates, conditioning, backoff)``; the
     next is tried only when the previous one fails or does not verify."""
     other = "none" if conditioning == "kappa" else "kappa"
-    big = min(4 * backoff, 0.5)
-    return [(0, conditioning, backoff), (1, conditioning, backoff), (0, other, backoff),
-            (1, other, backoff), (0, conditioning, big), (1, conditioning, big)]
+    out = [(0, conditioning, backoff), (1, conditioning, backoff), (0, other, backoff)]
+    for factor in (4, 20):
+        out += [(0, conditioning, min(factor * backoff, 0.5)),
+                (1, conditioning, min(factor * backoff, 0.5))]
+    return out
 
 
 def _info(ps: passes.PassesResult, s2, Km: ControllerMatrices, t_verify, t_start,

@@ -88,39 +88,56 @@ class PassesResult:
 
 
 def _pass(form, bk, specs, constraint_levels, parts, solver, options):
-    """One stage-1 solve in the coordinates of ``bk``; None if it fails or its solution
-    violates its LMIs by more than :data:`RESIDUAL_TOL`."""
+    """One stage-1 solve in the coordinates of ``bk``: ``(result, error)``.
+
+    ``result`` is None when the solver failed; a result whose solution violates its LMIs
+    by more than :data:`RESIDUAL_TOL` comes with an error (its variables can still guide
+    a rescaling, its level is not an optimum).
+    """
     chans = [channel_blocks(s, bk) for s in specs]
     try:
         res = program.solve_optimum(form, bk, chans, constraint_levels, parts, solver, options)
     except SolverError as err:
         return None, err
     if res.residual > RESIDUAL_TOL:
-        return None, SolverError(
+        return res, SolverError(
             f"multiobjective optimum: the solver's solution violates its LMIs by "
             f"{res.residual:.2g} (relative)", status="inaccurate", details=dict(res.stats),
             hint="solver_options, or solver='SCS'")
     return res, None
 
 
+def _key(res: program.StageResult) -> tuple[int, float]:
+    """Order of preference: accurate solutions first (an inaccurate iterate can sit below
+    the infimum by far more than its LMI residual suggests), then the lower level."""
+    return (0 if res.stats["status"] == "optimal" else 1, res.level)
+
+
 def optimum_passes(form: str, b: PlantBlocks, specs, constraint_levels: list, parts,
                    solver: str, options: dict, *, max_passes: int, pass_rtol: float
                    ) -> PassesResult:
-    """Stage 1 repeated in rescaled coordinates; the lowest optimum is kept.
+    """Stage 1 repeated in rescaled coordinates; the lowest accurate optimum is kept.
 
-    A pass that fails, or does not lower the optimum, is repeated from the best solution
-    with a gentler rescaling (floor 10× higher, up to a scalar normalisation).
+    A pass that fails, or does not improve on the best (:func:`_key`), is repeated from
+    the best solution with a gentler rescaling (floor 10× higher, up to a scalar
+    normalisation); an inaccurate first solution is used once to rescale the plant.
+    ``levels`` records the level of every pass whose solution meets its LMIs.
     """
     best, best_b, levels = None, b, []
     solve_time = total_time = 0.0
-    bk, floor = b, 1e-2
+    bk, floor, guess = b, 1e-2, None
     for _ in range(max_passes):
         res, err = _pass(form, bk, specs, constraint_levels, parts, solver, options)
         if res is not None:
             solve_time += res.stats["solve_time"]
             total_time += res.stats["total_time"]
+        if err is not None and best is None and res is not None and guess is None:
+            guess = res  # an inaccurate first solution: only its coordinates are used
+            bk = similar(bk, rescaling(form, res.values, floor))
+            continue
+        if err is None:
             levels.append(res.level)
-        if res is None or (best is not None and res.level >= best.level):
+        if err is not None or (best is not None and _key(res) >= _key(best)):
             if best is None:
                 raise err
             floor *= 10
@@ -128,11 +145,14 @@ def optimum_passes(form: str, b: PlantBlocks, specs, constraint_levels: list, pa
                 break
             bk = similar(best_b, rescaling(form, best.values, floor))
             continue
-        gain = math.inf if best is None else best.level - res.level
+        gain = math.inf if best is None or _key(best)[0] else best.level - res.level
         best, best_b = res, bk
         if gain <= pass_rtol * abs(res.level):
             break
         bk = similar(bk, rescaling(form, res.values, floor))
+    if best is None:
+        raise SolverError("multiobjective optimum: no pass gave an accurate solution",
+                          status="inaccurate", hint="solver_options, or solver='SCS'")
     T = rescaling(form, best.values)
     raw = {k: v for k, v in best.values.items() if k in ("X", "Y")}
     coords = ((similar(best_b, T), transform_values(form, best.values, T)), (best_b, raw))

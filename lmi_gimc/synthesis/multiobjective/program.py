@@ -160,7 +160,11 @@ def solve_optimum(form: str, b: PlantBlocks, channels: list[ChannelBlocks],
 def solve_controller(form: str, b: PlantBlocks, channels: list[ChannelBlocks], levels: list,
                      parts, solver: str, options: dict[str, Any], *, margin: float,
                      kappa_max: float, tau: float, objective: str = "kappa") -> StageResult:
-    """Stage 2: strict LMIs at the given levels (all numbers), ``κ`` maximised."""
+    """Stage 2: strict LMIs at the given levels (all numbers), ``κ`` maximised.
+
+    An inaccurate iterate is never accepted here (``accept_unknown`` is dropped), nor a
+    solution that violates its LMIs by more than 1e-6 relative: SolverError.
+    """
     v = make_variables(form, b)
     lmis, extra = build_lmis(v, b, channels, list(levels), parts)
     cons = [lmi.constraint(margin) for lmi in lmis] + extra
@@ -175,6 +179,11 @@ def solve_controller(form: str, b: PlantBlocks, channels: list[ChannelBlocks], l
         cons += [v.Y >> kappa * eye, kappa <= kappa_max, v.Y << tau * eye]
         goal = cp.Maximize(kappa)
     problem = cp.Problem(goal, cons)
-    stats = _solve(problem, solver, options, "multiobjective controller")
+    opts = {k: val for k, val in options.items() if k != "accept_unknown"}
+    stats = _solve(problem, solver, opts, "multiobjective controller")
+    residual = _residual(lmis)
+    if residual > 1e-6:
+        raise SolverError(f"multiobjective controller: the solution violates its LMIs by "
+                          f"{residual:.2g} (relative)", status="inaccurate", details=stats)
     kap = None if kappa.value is None else float(kappa.value)
-    return StageResult(float(levels[0]), v.values(), _residual(lmis), kap, stats)
+    return StageResult(float(levels[0]), v.values(), residual, kap, stats)
