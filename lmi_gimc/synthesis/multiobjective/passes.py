@@ -90,15 +90,20 @@ class PassesResult:
 def _pass(form, bk, specs, constraint_levels, parts, solver, options):
     """One stage-1 solve in the coordinates of ``bk``: ``(result, error)``.
 
-    ``result`` is None when the solver failed; a result whose solution violates its LMIs
-    by more than :data:`RESIDUAL_TOL` comes with an error (its variables can still guide
-    a rescaling, its level is not an optimum).
+    ``result`` is None when the solver failed; a result whose Lyapunov matrix is
+    indefinite (:data:`program.DEFINITE_TOL`), or whose solution violates its LMIs by more than
+    :data:`RESIDUAL_TOL`, comes with an error (its variables can still guide a
+    rescaling, its level is not an optimum: such a solution certifies no level).
     """
     chans = [channel_blocks(s, bk) for s in specs]
     try:
         res = program.solve_optimum(form, bk, chans, constraint_levels, parts, solver, options)
     except SolverError as err:
         return None, err
+    if not res.definite:
+        return res, SolverError(
+            "multiobjective optimum: the solver's Lyapunov matrix is indefinite",
+            status="inaccurate", details=dict(res.stats), hint="solver_options, or solver='SCS'")
     if res.residual > RESIDUAL_TOL:
         return res, SolverError(
             f"multiobjective optimum: the solver's solution violates its LMIs by "

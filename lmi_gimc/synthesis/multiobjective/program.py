@@ -33,14 +33,16 @@ _SOLVED = ("optimal", "optimal_inaccurate")
 class StageResult:
     """One solved stage: the objective level ``t``, the variables, the relative
     infeasibility of the solution (largest ``max(0, −λ_min(sign·M))/max(1, ‖M‖)`` over
-    the LMIs ``M``: the solver's accuracy, as the solution itself shows it) and the
-    solver's figures."""
+    the LMIs ``M``: the solver's accuracy, as the solution itself shows it), whether its
+    Lyapunov matrix is positive semidefinite relative to its own size (``definite``:
+    else the solution certifies nothing, however small its residual) and the solver's figures."""
 
     level: float
     values: dict[str, np.ndarray]
     residual: float
     kappa: float | None
     stats: dict[str, Any] = field(default_factory=dict)
+    definite: bool = True
 
 
 def sdp_solvers() -> list[str]:
@@ -145,6 +147,19 @@ def _residual(lmis: list[sgc.Lmi]) -> float:
     return worst
 
 
+#: most negative eigenvalue of an accepted Lyapunov matrix, relative to its largest
+DEFINITE_TOL = 1e-9
+
+
+def _definite(lmis: list[sgc.Lmi]) -> bool:
+    """Whether the Lyapunov LMI's matrix (the first of ``lmis``) is positive
+    semidefinite to :data:`DEFINITE_TOL` relative to its own size (the residual is
+    relative to ``max(1, ‖M‖)`` and misses an indefinite matrix of small norm)."""
+    M = np.asarray(lmis[0].expr.value, dtype=float)
+    w = np.linalg.eigvalsh((M + M.T) / 2)
+    return bool(w[0] >= -DEFINITE_TOL * max(float(w[-1]), 0.0) and w[-1] > 0)
+
+
 def solve_optimum(form: str, b: PlantBlocks, channels: list[ChannelBlocks],
                   constraint_levels: list, parts, solver: str, options: dict[str, Any]
                   ) -> StageResult:
@@ -154,7 +169,8 @@ def solve_optimum(form: str, b: PlantBlocks, channels: list[ChannelBlocks],
     lmis, extra = build_lmis(v, b, channels, [t] + list(constraint_levels), parts)
     problem = cp.Problem(cp.Minimize(t), [lmi.constraint() for lmi in lmis] + extra)
     stats = _solve(problem, solver, options, "multiobjective optimum")
-    return StageResult(float(t.value), v.values(), _residual(lmis), None, stats)
+    return StageResult(float(t.value), v.values(), _residual(lmis), None, stats,
+                       _definite(lmis))
 
 
 def solve_controller(form: str, b: PlantBlocks, channels: list[ChannelBlocks], levels: list,

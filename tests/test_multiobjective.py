@@ -1,0 +1,385 @@
+"""Multiobjective synthesis (state-space SGC LMIs): specifications, validation, exact
+verification, and cross-checks against independent computations.
+
+References used here:
+
+* Scherer, Gahinet & Chilali, "Multiobjective output-feedback control via LMI
+  optimization", IEEE TAC 42(7), 1997, Example 7 (plant data as in python-control's
+  ``examples/scherer_etal_ex7_H2_h2syn.py`` and ``..._Hinf_hinfsyn.py``). Its H2-optimal
+  value 7.748350599360575 is quoted there as "the same as reported in [1]".
+* The library's own Riccati (Glover–Doyle, pure scipy) and LMI (elimination) γ_opt.
+* slycot's SB10HD through ``control.h2syn`` for H2 optima (tests marked ``slycot``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import control as ct
+import numpy as np
+import pytest
+import scipy.integrate as sint
+import scipy.linalg as sla
+from conftest import seed_plant
+
+import lmi_gimc as lg
+from lmi_gimc.population import draw_population
+from lmi_gimc.synthesis.multiobjective import h2_norm
+
+# --------------------------------------------------------------------------------------
+# plants
+# --------------------------------------------------------------------------------------
+_A7 = np.array([[0.0, 10.0, 2.0], [-1.0, 1.0, 0.0], [0.0, 2.0, -5.0]])
+_B17 = np.array([[1.0], [0.0], [1.0]])
+_B27 = np.array([[0.0], [1.0], [0.0]])
+_C27 = np.array([[0.0, 1.0, 0.0]])
+_D217 = np.array([[2.0]])
+#: z∞ = [x1; u] (rows 0, 1) and z2 = [x2; x3; u] (rows 2, 3, 4)
+_C17 = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 0.0],
+                 [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
+_D127 = np.array([[0.0], [1.0], [0.0], [0.0], [1.0]])
+Z_INF, Z_2 = [0, 1], [2, 3, 4]
+#: SGC 1997 Example 7, H2-optimal ‖T_{z2 w}‖₂ (python-control's example quotes it from the paper)
+SGC_EX7_H2_OPT = 7.748350599360575
+
+
+def _ex7(rows=None, dt=0):
+    """SGC Example 7 plant; ``rows`` selects performance outputs (default all five)."""
+    rows = list(range(5)) if rows is None else list(rows)
+    C1, D12 = _C17[rows], _D127[rows]
+    D = np.block([[np.zeros((len(rows), 1)), D12], [_D217, np.zeros((1, 1))]])
+    P = ct.ss(_A7, np.hstack([_B17, _B27]), np.vstack([C1, _C27]), D)
+    return ct.c2d(P, dt) if dt else P
+
+
+def _random_h2_plant(seed: int):
+    """Regular H2 plant (D11 = 0, D12 = [0; I], D21 = [0, I]), possibly unstable."""
+    rng = np.random.default_rng([seed, 18])
+    n, nu, ny = int(rng.integers(2, 6)), int(rng.integers(1, 3)), int(rng.integers(1, 3))
+    A = rng.standard_normal((n, n))
+    A -= (np.max(np.linalg.eigvals(A).real) + rng.uniform(-1.0, 0.5)) * np.eye(n)
+    B1 = np.hstack([0.5 * rng.standard_normal((n, n)), np.zeros((n, ny))])
+    C1 = np.vstack([0.5 * rng.standard_normal((n, n)), np.zeros((nu, n))])
+    D12 = np.vstack([np.zeros((n, nu)), np.eye(nu)])
+    D21 = np.hstack([np.zeros((ny, n)), np.eye(ny)])
+    D = np.block([[np.zeros((n + nu, n + ny)), D12], [D21, np.zeros((ny, nu))]])
+    P = ct.ss(A, np.hstack([B1, rng.standard_normal((n, nu))]),
+              np.vstack([C1, rng.standard_normal((ny, n))]), D)
+    return P, ny, nu
+
+
+def _assert_verified(d):
+    assert d.verified and d.stable
+    for c in d.channels:
+        assert c.norm <= c.bound * (1 + 1e-6), c
+    if d.region is not None:
+        assert d.region.satisfied and d.region.max_violation <= 1e-6 * max(
+            1.0, float(np.max(np.abs(d.region.poles))))
+
+
+# --------------------------------------------------------------------------------------
+# specifications and validation
+# --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("make, match", [
+    (lambda: lg.Hinf(w=[]), "empty channel"),
+    (lambda: lg.H2(z=[]), "empty channel"),
+    (lambda: lg.Hinf(w=[-1]), "integers >= 0"),
+    (lambda: lg.Hinf(z=[0.5]), "integers >= 0"),
+    (lambda: lg.Hinf(z=[1, 1]), "repeated"),
+    (lambda: lg.Hinf(bound=-1.0), "positive"),
+    (lambda: lg.H2(bound=0.0), "positive"),
+    (lambda: lg.Hinf(bound=math.inf), "positive and finite"),
+    (lambda: lg.Hinf(bound="x"), "number"),
+    (lambda: lg.Region(), "at least one"),
+    (lambda: lg.Region(alpha=-1.0), "alpha"),
+    (lambda: lg.Region(radius=0.0), "radius"),
+    (lambda: lg.Region(damping=1.0), "damping"),
+    (lambda: lg.Region(alpha=1.0, center=-2.0), "center"),
+])
+def test_specification_errors(make, match):
+    with pytest.raises(lg.OptionError, match=match):
+        make()
+
+
+def test_specifications_are_values():
+    spec = lg.Hinf(w=0, z=(0, 1), bound=2)
+    assert spec.w == (0,) and spec.z == (0, 1) and spec.bound == 2.0
+    assert spec.label == "Hinf(w=[0], z=[0, 1])" and lg.H2().label == "H2(w=all, z=all)"
+    assert spec == lg.Hinf(w=[0], z=[0, 1], bound=2.0) and hash(spec)
+    assert lg.Region(alpha=0.5, radius=100, damping=0.3).describe(0) == \
+        "Re s <= -0.5, |s| <= 100, damping >= 0.3"
+    assert lg.Region(alpha=1.0).describe(0.1) == f"|z| <= {math.exp(-0.1):.6g}"
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(minimize=lg.Hinf(z=[5])), r"minimize: Hinf\(w=all, z=\[5\]\): z index 5 out of range"),
+    (dict(minimize=lg.Hinf(), constraints=[lg.Hinf(w=[1], bound=1)]),
+     r"constraints\[0\].*w index 1 out of range"),
+    (dict(minimize=lg.Hinf(bound=1.0)), "takes no bound"),
+    (dict(minimize=lg.Hinf(), constraints=[lg.H2(z=Z_2)]), "needs a bound"),
+    (dict(minimize="Hinf"), "minimize: expected"),
+    (dict(minimize=lg.Hinf(), constraints=[3]), r"constraints\[0\]: expected"),
+    (dict(minimize=lg.Hinf(), method="youla"), "method"),
+    (dict(minimize=lg.Hinf(), solver="NOPE"), "not an installed cvxpy SDP solver"),
+    (dict(minimize=lg.Hinf(), backoff=0.0), "backoff"),
+    (dict(minimize=lg.Hinf(), region=(1, 2)), "region: expected"),
+    (dict(minimize=lg.Hinf(), formulation="feedforward"), "feedforward"),
+    (dict(minimize=lg.Hinf(), solver_options={"no_such_setting": 1}), "solver_options"),
+])
+def test_argument_errors(kwargs, match):
+    with pytest.raises(lg.OptionError, match=match):
+        lg.multiobjective(_ex7(), 1, 1, **kwargs)
+
+
+def test_h2_channel_with_feedthrough_is_refused():
+    P = _ex7()
+    D = np.array(P.D)
+    D[0, 0] = 0.5  # D11 of the z∞ rows
+    P = ct.ss(P.A, P.B, P.C, D)
+    with pytest.raises(lg.OptionError, match="zero feedthrough in closed loop"):
+        lg.multiobjective(P, 1, 1, minimize=lg.H2(z=[0]))
+    # a discrete H2 norm is finite with feedthrough: no error for a sampled plant
+    Pd = ct.c2d(P, 0.05)
+    d = lg.multiobjective(Pd, 1, 1, minimize=lg.H2(z=[0, 2]))
+    _assert_verified(d)
+
+
+def test_discrete_regions_checked_against_the_time_base():
+    Pd = _ex7(dt=0.05)
+    with pytest.raises(lg.OptionError, match="damping has no LMI region in discrete time"):
+        lg.multiobjective(Pd, 1, 1, minimize=lg.Hinf(), region=lg.Region(damping=0.5))
+    with pytest.raises(lg.OptionError, match="not inside the unit circle"):
+        lg.multiobjective(Pd, 1, 1, minimize=lg.Hinf(),
+                          region=lg.Region(radius=0.6, center=0.5))
+
+
+# --------------------------------------------------------------------------------------
+# the H2 norm by Gramians, against independent computations
+# --------------------------------------------------------------------------------------
+def test_h2_norm_first_order_closed_forms():
+    a, b, c = 3.0, 2.0, 0.5
+    assert h2_norm(ct.ss([[-a]], [[b]], [[c]], [[0.0]])) == pytest.approx(
+        abs(b * c) / math.sqrt(2 * a), rel=1e-12)
+    p, d = 0.8, 0.3  # h_0 = d, h_k = c p^(k-1) b
+    assert h2_norm(ct.ss([[p]], [[b]], [[c]], [[d]], 0.1)) == pytest.approx(
+        math.sqrt(d**2 + (b * c) ** 2 / (1 - p**2)), rel=1e-12)
+    assert h2_norm(ct.ss([[-a]], [[b]], [[c]], [[1e-3]])) == math.inf
+    assert h2_norm(ct.ss([[a]], [[b]], [[c]], [[0.0]])) == math.inf
+
+
+def test_h2_norm_against_impulse_sum_and_frequency_integral():
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        G = ct.rss(5, 2, 3)
+        Gd = ct.c2d(G, 0.2)
+        A, B, C, D = (np.asarray(M) for M in (Gd.A, Gd.B, Gd.C, Gd.D))
+        total, X = float(np.sum(D**2)), B.copy()
+        for _ in range(20000):  # Markov parameters C A^k B
+            total += float(np.sum((C @ X) ** 2))
+            X = A @ X
+        assert h2_norm(Gd) == pytest.approx(math.sqrt(total), rel=1e-10)
+        Gc = ct.ss(G.A, G.B, G.C, np.zeros_like(G.D))
+
+        def integrand(theta, Gc=Gc):
+            w = math.tan(theta)
+            H = lg.frequency_response(Gc, [w])[0]
+            return float(np.sum(np.abs(H) ** 2)) / math.cos(theta) ** 2
+
+        val, _ = sint.quad(integrand, 0.0, math.pi / 2, limit=500, epsabs=0, epsrel=1e-11)
+        assert h2_norm(Gc) == pytest.approx(math.sqrt(val / math.pi), rel=1e-8)
+        rng.random()
+
+
+# --------------------------------------------------------------------------------------
+# single objectives are exact: against Riccati, slycot and the published value
+# --------------------------------------------------------------------------------------
+def test_sgc_example7_h2_optimum_is_the_published_one():
+    d = lg.multiobjective(_ex7(), 1, 1, minimize=lg.H2(z=Z_2))
+    assert d.optimum == pytest.approx(SGC_EX7_H2_OPT, rel=1e-5)
+    assert abs(d.optimum - SGC_EX7_H2_OPT) <= d.optimum_accuracy + 1e-8 * SGC_EX7_H2_OPT
+    _assert_verified(d)
+    # any stabilising controller's exact norm is above the optimum
+    assert d.value >= SGC_EX7_H2_OPT * (1 - 1e-9)
+    assert d.design is None and d.objective.peak_frequency is None
+    assert d.info["conservative"] is False
+
+
+@pytest.mark.slycot
+def test_sgc_example7_h2_against_h2syn():
+    P2 = _ex7(Z_2)
+    K = ct.h2syn(P2, 1, 1)
+    ref = h2_norm(lg.lft(P2, K))
+    d = lg.multiobjective(_ex7(), 1, 1, minimize=lg.H2(z=Z_2))
+    assert d.optimum == pytest.approx(ref, rel=1e-5)
+
+
+def test_sgc_example7_hinf_against_riccati_and_design_object():
+    ref = lg.hinfsyn(_ex7(Z_INF), 1, 1, method="riccati").gamma_opt
+    d = lg.multiobjective(_ex7(), 1, 1, minimize=lg.Hinf(z=Z_INF))
+    assert d.optimum == pytest.approx(ref, rel=1e-4)
+    _assert_verified(d)
+    assert d.value >= ref * (1 - 1e-6)  # no controller beats the optimum
+    des = d.design
+    assert isinstance(des, lg.Design) and des.method == "multiobjective-lmi"
+    assert des.verified and des.gamma == pytest.approx(d.value, rel=1e-12)
+    assert des.plant.noutputs == len(Z_INF) + 1 and des.gamma_target == d.target
+    json.dumps(d.summary())
+    json.dumps(des.summary())
+
+
+@pytest.mark.slycot
+@pytest.mark.parametrize("seed", range(6))
+def test_h2_optimum_against_h2syn_on_random_plants(seed):
+    P, ny, nu = _random_h2_plant(seed)
+    ref = h2_norm(lg.lft(P, ct.h2syn(P, ny, nu)))
+    d = lg.multiobjective(P, ny, nu, minimize=lg.H2())
+    assert d.optimum == pytest.approx(ref, rel=1e-5)
+    _assert_verified(d)
+
+
+def _population_references(count: int, seed: int):
+    """Continuous regular draws (≤ 8 states) whose Riccati and LMI γ_opt agree to 1e-6."""
+    out = []
+    for p in draw_population(count, seed):
+        if p.features["time"] != "ct" or not p.regular or p.plant.nstates > 8:
+            continue
+        ric = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati").gamma_opt
+        lmi = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="lmi").gamma_opt
+        if abs(ric - lmi) <= 1e-6 * ric:
+            out.append((p, ric))
+    return out
+
+
+def test_single_hinf_objective_equals_gamma_opt_on_a_population():
+    refs = _population_references(20, 1)
+    assert len(refs) >= 5
+    for p, ric in refs:
+        d = lg.multiobjective(p.plant, p.nmeas, p.ncon, minimize=lg.Hinf())
+        assert d.optimum == pytest.approx(ric, rel=1e-4), p.name
+        _assert_verified(d)
+        assert d.value >= ric * (1 - 1e-6), p.name
+
+
+def test_discrete_hinf_against_riccati_and_discrete_regions():
+    Pd = _ex7(Z_INF, dt=0.05)
+    ref = lg.hinfsyn(Pd, 1, 1, method="riccati").gamma_opt
+    d = lg.multiobjective(Pd, 1, 1, minimize=lg.Hinf())
+    assert d.optimum == pytest.approx(ref, rel=1e-4)
+    _assert_verified(d)
+    for region, radius in ((lg.Region(radius=0.95), 0.95),
+                           (lg.Region(alpha=1.0), math.exp(-0.05))):
+        dr = lg.multiobjective(Pd, 1, 1, minimize=lg.Hinf(), region=region)
+        _assert_verified(dr)
+        assert np.max(np.abs(dr.region.poles)) <= radius * (1 + 1e-6)
+        assert dr.optimum >= d.optimum - d.optimum_accuracy - dr.optimum_accuracy
+
+
+def test_plant_with_d22():
+    p = next(p for p in draw_population(40, 4)
+             if p.features["biproper"] and p.features["time"] == "ct" and p.regular
+             and p.plant.nstates <= 6)
+    assert np.any(np.asarray(p.plant.D)[-p.nmeas:, -p.ncon:])
+    ref = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati").gamma_opt
+    d = lg.multiobjective(p.plant, p.nmeas, p.ncon, minimize=lg.Hinf())
+    assert d.optimum == pytest.approx(ref, rel=1e-4)
+    _assert_verified(d)
+
+
+# --------------------------------------------------------------------------------------
+# multiobjective problems: invariants and the published example's trade-off
+# --------------------------------------------------------------------------------------
+def test_sgc_example7_mixed_tradeoff():
+    """min ‖T_{z2 w}‖₂ s.t. ‖T_{z∞ w}‖∞ ≤ b (SGC 1997, Example 7 plant).
+
+    Independent facts checked: no bound lowers the H2 optimum of the unconstrained
+    problem; a looser bound never raises the optimum; every delivered controller meets
+    its bound exactly; a very loose bound recovers the H2 optimum (the common Lyapunov
+    matrix's cost vanishes as b → ∞).
+    """
+    P = _ex7()
+    previous = math.inf
+    for bound in (30.0, 50.0, 100.0, 1e3):
+        d = lg.multiobjective(P, 1, 1, minimize=lg.H2(z=Z_2),
+                              constraints=[lg.Hinf(z=Z_INF, bound=bound)])
+        _assert_verified(d)
+        assert d.info["conservative"] is True
+        assert d.optimum >= SGC_EX7_H2_OPT * (1 - 1e-6)
+        assert d.optimum <= previous + d.optimum_accuracy
+        assert d.constraints[0].norm <= bound * (1 + 1e-6)
+        previous = d.optimum
+    assert previous == pytest.approx(SGC_EX7_H2_OPT, rel=1e-3)
+
+
+def test_sgc_example7_pole_regions():
+    P = _ex7()
+    free = lg.multiobjective(P, 1, 1, minimize=lg.H2(z=Z_2))
+    for region in (lg.Region(alpha=1.0), lg.Region(alpha=1.0, radius=50.0, damping=0.5),
+                   lg.Region(radius=20.0)):
+        d = lg.multiobjective(P, 1, 1, minimize=lg.H2(z=Z_2), region=region)
+        _assert_verified(d)
+        lam = d.region.poles
+        assert lam.size == P.nstates * 2
+        if region.alpha is not None:
+            assert np.max(lam.real) <= -region.alpha * (1 - 1e-6)
+        if region.damping is not None:
+            zeta = -lam.real / np.abs(lam)
+            assert np.min(zeta) >= region.damping * (1 - 1e-6)
+        assert d.optimum >= free.optimum - free.optimum_accuracy - d.optimum_accuracy
+
+
+def test_infeasible_constraint():
+    gamma = lg.hinfsyn(_ex7(Z_INF), 1, 1, method="riccati").gamma_opt
+    with pytest.raises(lg.SolverError):  # InfeasibleError, or the solver's failure on it
+        lg.multiobjective(_ex7(), 1, 1, minimize=lg.H2(z=Z_2),
+                          constraints=[lg.Hinf(z=Z_INF, bound=0.5 * gamma)])
+
+
+def test_invariants_on_a_population():
+    """Mixed problems on random mixed-sensitivity plants: minimise ‖W1 S‖∞ subject to a
+    bound on the other channels, tight (1.05·γ_opt of the whole loop) or loose (2·γ_opt),
+    with and without a pole region. Checked: constraints hold for the exact norms of the
+    delivered controller (1e-6 relative), poles are in the region, a tighter bound or an
+    added region never lowers the optimum (within the stated accuracies), and the tight
+    problem's optimum is at most 1.05·γ_opt (the whole-loop design is feasible for it)."""
+    checked = 0
+    for p in draw_population(12, 2):
+        P = p.plant
+        nz = P.noutputs - p.nmeas
+        if p.features["time"] != "ct" or P.nstates > 7 or nz < 2 or not p.regular:
+            continue
+        whole = lg.multiobjective(P, p.nmeas, p.ncon, minimize=lg.Hinf())
+        g, rest = whole.optimum, list(range(1, nz))
+        runs = {}
+        radius = 5 * float(np.max(np.abs(np.linalg.eigvals(np.asarray(whole.closed_loop.A)))))
+        for key, bound, region in (("loose", 2 * g, None), ("tight", 1.05 * g, None),
+                                   ("region", 1.05 * g, lg.Region(radius=radius,
+                                                                  damping=0.1))):
+            d = lg.multiobjective(P, p.nmeas, p.ncon, minimize=lg.Hinf(z=[0]),
+                                  constraints=[lg.Hinf(z=rest, bound=bound)], region=region)
+            _assert_verified(d)
+            runs[key] = d
+        lo, ti, re_ = runs["loose"], runs["tight"], runs["region"]
+        assert ti.optimum >= lo.optimum - lo.optimum_accuracy - ti.optimum_accuracy, p.name
+        assert re_.optimum >= ti.optimum - ti.optimum_accuracy - re_.optimum_accuracy, p.name
+        assert ti.optimum <= 1.05 * g + ti.optimum_accuracy + whole.optimum_accuracy, p.name
+        checked += 1
+    assert checked >= 3
+
+
+# --------------------------------------------------------------------------------------
+# the seed GIMC plant: the cost of a pole disk
+# --------------------------------------------------------------------------------------
+def test_seed_gimc_pole_disk():
+    P = seed_plant(0.1)
+    free = lg.multiobjective(P, 1, 1, minimize=lg.Hinf())
+    ref = lg.hinfsyn(P, 1, 1, method="lmi").gamma_opt
+    assert free.optimum == pytest.approx(ref, rel=1e-5)
+    assert free.info["formulation"] == "feedforward"
+    disk = lg.multiobjective(P, 1, 1, minimize=lg.Hinf(), region=lg.Region(radius=1e3))
+    _assert_verified(disk)
+    q_poles = np.linalg.eigvals(np.asarray(disk.controller.A))  # Q = -K
+    assert np.max(np.abs(q_poles)) <= 1e3 * (1 + 1e-6)
+    assert disk.optimum >= free.optimum - free.optimum_accuracy - disk.optimum_accuracy
+    K = disk.design.controller
+    assert np.allclose(sla.eigvals(np.asarray(K.A)), q_poles)
