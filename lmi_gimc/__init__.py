@@ -7,7 +7,7 @@ Systems and norms
 Generalized plants and assumptions
     mixed_sensitivity_plant, gimc_plant, check_assumptions
 Synthesis (one result type for every method)
-    hinfsyn(P, nmeas, ncon, method="lmi" | "riccati" | "youla"), Design
+    hinfsyn(P, nmeas, ncon, method="lmi" | "riccati" | "youla"), h2syn, h2_norm, Design
 Youla bases and specifications
     Laguerre, Kautz, OrthonormalBasis, FIR, DiscreteLaguerre,
     StepEnvelope, PeakControl, DCGain, IntegralAction, HighFrequencyGain
@@ -54,7 +54,15 @@ from .norms import hinf_norm
 from .pipeline import MixedSensitivityDesign, design_problem
 from .problem import Problem, load_problem, problem_from_dict
 from .sweep import parse_param_spec, run_sweep
-from .synthesis import Design, hinfsyn, verify_controller
+from .synthesis import (
+    Certificate,
+    CertificateCheck,
+    Design,
+    SolveStats,
+    hinfsyn,
+    verify_controller,
+)
+from .synthesis.h2 import h2_norm, h2syn
 from .synthesis.multiobjective import H2, Hinf, MultiobjectiveDesign, Region, multiobjective
 from .synthesis.youla import (
     DCGain,
@@ -84,7 +92,12 @@ __all__ = [
     "Assumption",
     # synthesis
     "hinfsyn",
+    "h2syn",
+    "h2_norm",
     "Design",
+    "SolveStats",
+    "Certificate",
+    "CertificateCheck",
     "verify_controller",
     # Youla bases and convex specifications
     "Laguerre",

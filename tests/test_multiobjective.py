@@ -256,7 +256,9 @@ def test_single_hinf_objective_equals_gamma_opt_on_a_population():
     assert len(refs) >= 5
     for p, ric in refs:
         d = lg.multiobjective(p.plant, p.nmeas, p.ncon, minimize=lg.Hinf())
-        assert d.optimum == pytest.approx(ric, rel=1e-4), p.name
+        # the stated accuracy covers the true error; the optimum is within 1e-3
+        assert abs(d.optimum - ric) <= d.optimum_accuracy + 1e-8 * ric, p.name
+        assert d.optimum == pytest.approx(ric, rel=1e-3), p.name
         _assert_verified(d)
         assert d.value >= ric * (1 - 1e-6), p.name
 

@@ -149,19 +149,23 @@ def _levels(specs, first=None) -> list:
 
 #: stated relative accuracy of an optimum that no second pass confirms
 UNCONFIRMED_RTOL = 0.05
+#: least stated relative accuracy of a confirmed optimum: passes that agree to their
+#: stopping rule still sit up to a few 1e-7 from the infimum (docs/multiobjective.md)
+CONFIRMED_RTOL_FLOOR = 1e-6
 
 
 def _accuracy(ps: passes.PassesResult, optimum: float, is_h2: bool, pass_rtol: float) -> float:
-    """Spread of the two lowest pass optima (objective units), at least
-    ``max(pass_rtol, 1e-7)·optimum``; :data:`UNCONFIRMED_RTOL` relative with one pass.
-    The agreement of the passes, not a certified bound."""
+    """Twice the spread of the two lowest pass optima (objective units), at least
+    ``max(pass_rtol, CONFIRMED_RTOL_FLOOR)·optimum``; :data:`UNCONFIRMED_RTOL` relative
+    with one pass. The agreement of the passes, not a certified bound (the factor 2 and
+    the floor are calibrated against Riccati optima in docs/multiobjective.md)."""
     lv = sorted(ps.levels)
     if len(lv) < 2:
         return float(UNCONFIRMED_RTOL * optimum)
-    change = lv[1] - lv[0]
+    change = 2 * (lv[1] - lv[0])
     if is_h2:
         change = change / (2 * max(optimum, 1e-300))
-    return float(max(change, max(pass_rtol, 1e-7) * optimum))
+    return float(max(change, max(pass_rtol, CONFIRMED_RTOL_FLOOR) * optimum))
 
 
 @dataclass(frozen=True)

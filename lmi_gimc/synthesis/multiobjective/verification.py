@@ -10,10 +10,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg as sla
 
 from ...norms import hinf_norm
-from ...systems import as_statespace, is_continuous, poles, ss_matrices, stability_margin
+from ...systems import as_statespace, is_continuous, poles, ss_matrices, statespace
+from ..h2 import h2_norm as gramian_h2_norm
 from .regions import Region, region_violation
 from .result import ChannelResult, RegionCheck
 from .specs import H2, ChannelBlocks, channel_map
@@ -28,14 +28,14 @@ REGION_RTOL = 1e-6
 
 
 def h2_norm(sys, *, feedthrough_tol: float = 1e-10) -> float:
-    """H2 norm of a stable system by its controllability Gramian.
+    """H2 norm of a stable system (:func:`lmi_gimc.h2_norm`, Gramians), with a tolerance
+    on the continuous-time feedthrough.
 
-    Continuous time: ``‖G‖₂² = trace(C W Cᵀ)`` with ``A W + W Aᵀ + B Bᵀ = 0``; ``inf`` if
-    ``max |D| > feedthrough_tol`` (a nonzero feedthrough has infinite H2 norm). Discrete
-    time: ``trace(C W Cᵀ + D Dᵀ)`` with ``A W Aᵀ − W + B Bᵀ = 0``: the impulse response's
-    energy summed over samples, without a ``dt`` factor (MATLAB's ``norm(sys, 2)``).
-    ``inf`` for an unstable realisation (an eigenvalue on or outside the stability
-    boundary). Units: those of the output per unit white-noise intensity of the input.
+    A continuous-time ``D`` with ``max |D| ≤ feedthrough_tol`` counts as zero (the
+    closed-loop feedthrough of an H2 channel is zero only to rounding); a larger one has
+    infinite H2 norm. Discrete time: the impulse response's energy summed over samples,
+    without a ``dt`` factor (MATLAB's ``norm(sys, 2)``). ``inf`` for an unstable
+    realisation. Units: those of the output per unit white-noise intensity of the input.
 
     Examples
     --------
@@ -45,20 +45,11 @@ def h2_norm(sys, *, feedthrough_tol: float = 1e-10) -> float:
     """
     ss = as_statespace(sys, name="sys")
     A, B, C, D = ss_matrices(ss)
-    continuous = is_continuous(ss)
-    if continuous and np.max(np.abs(D), initial=0.0) > feedthrough_tol:
-        return math.inf
-    if A.shape[0] == 0:
-        return float(np.sqrt(np.sum(D**2))) if not continuous else 0.0
-    if stability_margin(ss) <= 0:
-        return math.inf
-    if continuous:
-        W = sla.solve_continuous_lyapunov(A, -B @ B.T)
-        value = np.trace(C @ W @ C.T)
-    else:
-        W = sla.solve_discrete_lyapunov(A, B @ B.T)
-        value = np.trace(C @ W @ C.T) + np.sum(D**2)
-    return float(np.sqrt(max(float(value), 0.0)))
+    if is_continuous(ss):
+        if np.max(np.abs(D), initial=0.0) > feedthrough_tol:
+            return math.inf
+        ss = statespace(A, B, C, np.zeros_like(D), ss.dt)
+    return gramian_h2_norm(ss)
 
 
 def check_channel(closed_loop, ch: ChannelBlocks, role: str, bound: float) -> ChannelResult:
