@@ -50,6 +50,7 @@ from .formulation import (
 )
 from .gimc import GimcLoop, robust_stability
 from .gimc_design import GimcDesign, design_gimc, problem_plant
+from .gimc_robust import RobustSpec
 from .norms import hinf_norm
 from .pipeline import MixedSensitivityDesign, design_problem
 from .problem import Problem, load_problem, problem_from_dict
@@ -149,4 +150,5 @@ __all__ = [
     "H2",
     "Region",
     "MultiobjectiveDesign",
+    "RobustSpec",
 ]

@@ -25,9 +25,12 @@ from .gimc import (
     implementability,
     robust_stability,
 )
+from .gimc_robust import RobustSpec, design_robust, robust_spec
+from .norms import hinf_norm
 from .problem import Problem
 from .simulate import TimeResponse, simulate
 from .synthesis import Design, hinfsyn
+from .synthesis.multiobjective import MultiobjectiveDesign
 from .systems import as_statespace, frequency_response, poles
 
 __all__ = ["design_gimc", "GimcDesign", "problem_plant", "youla_specs_from_problem",
@@ -169,7 +172,8 @@ def youla_specs_from_problem(problem: Problem) -> list:
 
 
 def design_gimc(problem: Problem, method: str = "lmi", *, form: str | None = None,
-                **options) -> GimcDesign:
+                robust_stability: bool | None = None, control_bound: float | None = None,
+                pole_radius: float | None = None, **options) -> GimcDesign:
     """Design the GIMC Youla parameter Q of ``problem`` with ``method``.
 
     Parameters
@@ -180,6 +184,12 @@ def design_gimc(problem: Problem, method: str = "lmi", *, form: str | None = Non
     form : {"open", "closed"} or None
         Q-design plant (see :func:`lmi_gimc.gimc_plant`); default from the problem's
         ``[design]`` table, else ``"open"`` (the paper's choice).
+    robust_stability, control_bound, pole_radius
+        Constraints of a robust design (:mod:`lmi_gimc.gimc_robust`): ``‖W_Δ T‖∞ ≤ 1``
+        for the problem's uncertainty, ``‖T_ud‖∞ ≤ control_bound``, Q's poles in
+        ``|s| ≤ pole_radius`` (rad/s); default from the ``[design]`` table. With any of
+        them the cost is minimised by :func:`lmi_gimc.multiobjective` (``method`` "lmi":
+        SGC LMIs; "youla": Q over a Laguerre basis, ``basis=`` to choose it).
     **options
         Passed to the synthesis method (e.g. ``backoff``, ``basis``, ``regularize``).
         For ``method="youla"`` the problem file's ``[design.youla]`` specifications
@@ -189,12 +199,20 @@ def design_gimc(problem: Problem, method: str = "lmi", *, form: str | None = Non
     -------
     GimcDesign
         ``.Q`` (with ``u = K0 (r − y) − Q f``), ``.design`` (the verified Design of the
-        Q-design plant), the loops and their analysis.
+        Q-design plant), the loops and their analysis; ``.multiobjective`` the verified
+        constrained design (every channel's exact norm) when constrained.
     """
     if problem.K0 is None:
         raise ProblemError("GIMC needs an outer controller K0", file=problem.path, key="K0")
-    P, nmeas, ncon, _ = problem_plant(problem, form)
+    spec = robust_spec(problem, robust_stability, control_bound, pole_radius)
     form = form or problem.design.get("form", "open")
+    if spec.active:
+        problem_plant(problem, form)  # checks the form
+        mo = design_robust(problem, method, form, spec, **options)
+        return GimcDesign(problem=problem, method=method, form=form, design=mo.design,
+                          Q=q_from_controller(mo.controller), robust=spec,
+                          multiobjective=mo)
+    P, nmeas, ncon, _ = problem_plant(problem, form)
     if method == "youla" and "specs" not in options:
         options["specs"] = youla_specs_from_problem(problem)
     design = hinfsyn(P, nmeas, ncon, method=method, **options)
@@ -233,6 +251,8 @@ class GimcDesign:
     design: Design
     Q: ct.StateSpace
     omega: np.ndarray = field(default_factory=lambda: np.logspace(-3, 4, 1400))
+    robust: RobustSpec | None = None
+    multiobjective: MultiobjectiveDesign | None = None
 
     # -- loops -----------------------------------------------------------------------------
     @cached_property
@@ -267,6 +287,24 @@ class GimcDesign:
             while len(_PI_RS) > 16:
                 _PI_RS.pop(next(iter(_PI_RS)))
         return {"PI": pi, "GIMC": self._rs(self.loop)}
+
+    @cached_property
+    def control_gain(self) -> dict[str, float]:
+        """Exact ``‖T_ud‖∞`` at the nominal plant, PI and GIMC: the gain from an output
+        disturbance to the plant input (``T_ud = −S0 (K0 + Q)``)."""
+        return {"PI": float(hinf_norm(self.pi_loop.maps()["ud"])),
+                "GIMC": float(hinf_norm(self.loop.maps()["ud"]))}
+
+    def constraints_summary(self) -> dict[str, Any] | None:
+        """The robust design's constraints and every channel's exact norm (None when
+        unconstrained)."""
+        if self.robust is None or self.multiobjective is None:
+            return None
+        mo = self.multiobjective
+        return {**self.robust.to_dict(), "method": mo.method, "verified": mo.verified,
+                "conservative": bool(mo.info.get("conservative", True)),
+                "channels": [c.summary() for c in mo.channels],
+                "region": None if mo.region is None else mo.region.summary()}
 
     @cached_property
     def rejection_improvement_db(self) -> dict[float, float]:
@@ -360,6 +398,8 @@ class GimcDesign:
             "robust_stability": {k: {"peak": clean(v.peak), "margin": clean(v.margin),
                                      "holds": v.holds, "peak_frequency": clean(v.peak_frequency)}
                                  for k, v in rs.items()},
+            "control_gain": self.control_gain,
+            "constraints": self.constraints_summary(),
             "rejection_improvement_db": {str(k): clean(v) for k, v in
                                          self.rejection_improvement_db.items()},
             "max_rejection_improvement_db": clean(max_imp),

@@ -1376,6 +1376,14 @@ class _Checker(_Reporter):
             parser.choice(p.design["form"], "design.form", _DESIGN_FORMS)
         if "method" in p.design:
             parser.string(p.design["method"], "design.method")
+        if "robust_stability" in p.design:
+            parser.boolean(p.design["robust_stability"], "design.robust_stability")
+        for key in ("control_bound", "pole_radius"):
+            if key in p.design:
+                value = parser.number(p.design[key], f"design.{key}", "a positive number")
+                if not (math.isfinite(value) and value > 0):
+                    raise parser.fail(f"design.{key}", f"must be positive and finite, got "
+                                                       f"{value!r}")
 
 
 # --------------------------------------------------------------------------------------

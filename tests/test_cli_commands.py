@@ -39,6 +39,9 @@ FILES = {
     "sp_example_3_8_mimo": {"param": "W2.constant=1.5", "axis": "W2.constant=1,3",
                             "dt": "0.01"},
 }
+#: shipped files whose [design] table constrains the design (robust GIMC): designed with
+#: the methods that take constraints, in their own tests below
+CONSTRAINED = ("hydraulic_actuator_robust",)
 SLOW = pytest.mark.skipif(not os.environ.get("LMI_GIMC_SLOW"),
                           reason="slow (~30 s each): set LMI_GIMC_SLOW=1")
 
@@ -74,7 +77,19 @@ def _substituted(name: str):
 
 
 def test_every_shipped_problem_file_is_covered():
-    assert sorted(FILES) == sorted(p.stem for p in PROBLEMS.glob("*.toml"))
+    assert sorted([*FILES, *CONSTRAINED]) == sorted(p.stem for p in PROBLEMS.glob("*.toml"))
+
+
+def test_design_of_the_constrained_file():
+    proc = cli("design", _file("hydraulic_actuator_robust"), "--method", "youla", "--json")
+    assert_clean(proc, 0)
+    data = json.loads(proc.stdout)
+    assert data["verified"] and data["constraints"]["verified"]
+    assert data["robust_stability"]["GIMC"]["peak"] <= 1 + 1e-6
+    assert data["control_gain"]["GIMC"] <= 10 * (1 + 1e-6)
+    refused = cli("design", _file("hydraulic_actuator_robust"), "--method", "riccati")
+    assert refused.returncode != 0 and "Traceback" not in refused.stderr
+    assert "need method 'lmi' or 'youla'" in refused.stderr
 
 
 @pytest.mark.parametrize("name", sorted(FILES))

@@ -21,7 +21,7 @@ from ...systems import (
     statespace,
 )
 from ..result import Design, verify_controller
-from . import passes, program
+from . import passes, program, youla_route
 from .recovery import (
     ControllerMatrices,
     feedforward_controller,
@@ -37,7 +37,7 @@ from .verification import NORM_RTOL, check_channel, check_region
 
 __all__ = ["multiobjective", "METHODS"]
 
-METHODS = ("lmi",)
+METHODS = ("lmi", "youla")
 
 #: Clarabel options used unless the caller overrides them: the iterate of an
 #: "InsufficientProgress" stop is returned (as optimal_inaccurate); every controller is
@@ -254,7 +254,8 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
                    solver_options: dict[str, Any] | None = None, scale: bool = True,
                    strictness: float = 1e-8, kappa_max: float = 10.0,
                    formulation: str = "auto", conditioning: str = "kappa",
-                   max_passes: int = 6, pass_rtol: float = 1e-7) -> MultiobjectiveDesign:
+                   max_passes: int = 6, pass_rtol: float = 1e-7,
+                   basis=None) -> MultiobjectiveDesign:
     """Minimise one channel's H∞ or H2 norm subject to H∞/H2 bounds and a pole region.
 
     Parameters
@@ -269,9 +270,13 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
         Channels with bounds: ``‖T_zw‖∞ ≤ bound`` or ``‖T_zw‖₂ ≤ bound``.
     region : Region, optional
         Every closed-loop pole (plant and controller states) inside it.
-    method : {"lmi"}
-        Scherer–Gahinet–Chilali state-space LMIs with a common Lyapunov matrix: the
-        result is conservative (see :class:`MultiobjectiveDesign`).
+    method : {"lmi", "youla"}
+        ``"lmi"``: Scherer–Gahinet–Chilali state-space LMIs with a common Lyapunov
+        matrix: the result is conservative (see :class:`MultiobjectiveDesign`).
+        ``"youla"``: ``K = Σ θ_k φ_k`` over ``basis`` with one bounded-real LMI per
+        channel (:mod:`.youla_route`; H∞ channels, a stable P with ``P22 = 0`` and
+        ``nu = ny = 1``): exact over the basis; ``backoff``, ``scale`` and the options
+        of the SGC passes do not apply.
     backoff : float, default 0.01
         The controller is designed at ``(1 + backoff)·optimum`` (the optimum is reached
         only in the limit of controllers with unbounded gains). If that controller cannot be
@@ -294,6 +299,8 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
         (feedforward), or solve for a feasible point only.
     max_passes, pass_rtol
         Rescaling passes of the optimum (:mod:`.passes`) and their relative stopping rule.
+    basis : lmi_gimc.bases.Basis
+        The controller's basis for ``method="youla"`` (its poles are the controller's).
 
     Returns
     -------
@@ -314,6 +321,8 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
     t_start = time.perf_counter()
     st = _setup(P, nmeas, ncon, minimize, constraints, region, method, backoff, solver,
                 solver_options, scale, formulation)
+    if method == "youla":
+        return _youla(st, basis, t_start)
     ps = passes.optimum_passes(st.form, st.bs, st.specs, _levels(st.specs), st.parts,
                                st.solver, st.options, max_passes=max_passes,
                                pass_rtol=pass_rtol)
@@ -334,6 +343,43 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
     raise VerificationError("no controller verified: " + " | ".join(failures),
                             status="not_verified", details={"optimum": optimum},
                             hint="a larger backoff, or looser constraints")
+
+
+def _youla(st: _Setup, basis, t_start: float) -> MultiobjectiveDesign:
+    """The Youla route (:mod:`.youla_route`): solve, realise K, verify like the SGC route."""
+    b = partition(st.P, st.nmeas, st.ncon)
+    youla_route.check_plant(b, basis)
+    if st.region is not None and np.any(region_violation(st.region, basis.poles, 0) > 0):
+        raise OptionError(f"region: basis poles outside {st.region.describe(0)} (the "
+                          "controller's poles are the basis poles)")
+    sol = youla_route.solve_youla(b, st.user_chans, [s.bound for s in st.specs[1:]], basis,
+                                  st.solver, st.options)
+    K = basis.realize(sol.theta)
+    CL = lft(st.P, K, st.nmeas, st.ncon)
+    stable = bool(stability_margin(CL) > 0)
+    obj, Pc, v = _objective(st, K, CL, sol.level)
+    # θ is the design: the objective is delivered at its exact norm when the solver's
+    # level falls short of it (the stated accuracy covers the difference)
+    target = max(sol.level, obj.norm) if stable else sol.level
+    obj = replace(obj, bound=target, satisfied=stable)
+    cons = tuple(check_channel(CL, ch, "constraint", s.bound)
+                 for ch, s in zip(st.user_chans[1:], st.specs[1:], strict=True))
+    reg = None if st.region is None else check_region(st.region, CL)
+    accuracy = max(abs(sol.level - obj.norm), 1e-6 * sol.level)
+    info = {"method": "youla-kyp", "basis": repr(basis), "n_functions": basis.n_functions,
+            "theta": sol.theta.tolist(), "channel_states": list(sol.states),
+            "realization_error_bounds": list(sol.error_bounds), "stage1": dict(sol.stats),
+            "conservative": False, "note": youla_route.NOTE,
+            "total_time": time.perf_counter() - t_start}
+    design = Design.from_controller(
+        "multiobjective-youla", Pc, st.nmeas, st.ncon, K, gamma_opt=sol.level,
+        gamma_opt_accuracy=accuracy, gamma_target=target, info=dict(info), verification=v)
+    out = MultiobjectiveDesign("youla", st.P, st.nmeas, st.ncon, K, CL, stable, sol.level,
+                               accuracy, target, obj, cons, reg, design, info)
+    if not out.verified:
+        raise VerificationError(f"method='youla': {_failure(out)}", status="not_verified",
+                                details={"optimum": sol.level})
+    return out
 
 
 def _attempts(conditioning: str, backoff: float) -> list[tuple[int, str, float]]:

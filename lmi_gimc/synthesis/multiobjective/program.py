@@ -24,7 +24,8 @@ from ...systems import PlantBlocks
 from . import sgc
 from .specs import H2, ChannelBlocks
 
-__all__ = ["StageResult", "build_lmis", "solve_optimum", "solve_controller", "sdp_solvers"]
+__all__ = ["StageResult", "build_lmis", "solve_optimum", "solve_controller", "sdp_solvers",
+           "solve_problem"]
 
 _SOLVED = ("optimal", "optimal_inaccurate")
 
@@ -98,18 +99,20 @@ def _attempts(solver: str, options: dict[str, Any]) -> list[dict[str, Any]]:
 
     Clarabel's chordal decomposition splits an LMI with zero blocks into smaller cones; on
     some of these programs it is what fails, on others what succeeds, so a failed solve is
-    repeated with it toggled, then with a 100× larger static regularisation of the KKT
-    system (which rescues factorisations of badly scaled data).
+    repeated with it toggled, then with a 100× and a 10⁴× larger static regularisation
+    of the KKT system (which rescues factorisations of badly scaled data; the solution's
+    own LMI residual is checked afterwards).
     """
     if solver != "CLARABEL":
         return [options]
     chordal = bool(options.get("chordal_decomposition_enable", True))
     return [options, {**options, "chordal_decomposition_enable": not chordal},
-            {**options, "static_regularization_constant": 1e-6}]
+            {**options, "static_regularization_constant": 1e-6},
+            {**options, "static_regularization_constant": 1e-4}]
 
 
-def _solve(problem: cp.Problem, solver: str, options: dict[str, Any], what: str) -> dict:
-    """Solve (with one retry, :func:`_attempts`); the solver's figures.
+def solve_problem(problem: cp.Problem, solver: str, options: dict[str, Any], what: str) -> dict:
+    """Solve (with the retries of :func:`_attempts`); the solver's figures.
 
     Raises InfeasibleError (infeasible at the last attempt) or SolverError.
     """
@@ -168,7 +171,7 @@ def solve_optimum(form: str, b: PlantBlocks, channels: list[ChannelBlocks],
     t = cp.Variable()
     lmis, extra = build_lmis(v, b, channels, [t] + list(constraint_levels), parts)
     problem = cp.Problem(cp.Minimize(t), [lmi.constraint() for lmi in lmis] + extra)
-    stats = _solve(problem, solver, options, "multiobjective optimum")
+    stats = solve_problem(problem, solver, options, "multiobjective optimum")
     return StageResult(float(t.value), v.values(), _residual(lmis), None, stats,
                        _definite(lmis))
 
@@ -196,7 +199,7 @@ def solve_controller(form: str, b: PlantBlocks, channels: list[ChannelBlocks], l
         goal = cp.Maximize(kappa)
     problem = cp.Problem(goal, cons)
     opts = {k: val for k, val in options.items() if k != "accept_unknown"}
-    stats = _solve(problem, solver, opts, "multiobjective controller")
+    stats = solve_problem(problem, solver, opts, "multiobjective controller")
     residual = _residual(lmis)
     if residual > 1e-6:
         raise SolverError(f"multiobjective controller: the solution violates its LMIs by "
