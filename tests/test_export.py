@@ -101,8 +101,11 @@ def test_discrete_q_is_verified_and_its_loss_reported(saved):
     w = np.concatenate([np.logspace(-3, math.log10(math.pi / 1e-4), 4000),
                         [disc["peak_frequency"]]])
     sigma = np.linalg.svd(lg.frequency_response(CL, w), compute_uv=False)[:, 0]
-    assert sigma.max() <= gamma_d * (1 + 1e-9)
-    assert sigma[-1] >= gamma_d * (1 - 1e-6)
+    # σ̄ on this realisation is good to eps·cond(A) (hinf_norm's documented accuracy:
+    # poles at |z| = 1 - 5e-5 and a high-gain Q make cond(A) ~ 1e11)
+    rtol = max(1e-9, np.finfo(float).eps * np.linalg.cond(np.asarray(CL.A)))
+    assert sigma.max() <= gamma_d * (1 + rtol)
+    assert sigma[-1] >= gamma_d * (1 - rtol)
     loss = disc["gamma_discrete"] / disc["gamma_continuous"] - 1
     assert abs(disc["loss"] - loss) <= 1e-12 and abs(loss) < 1e-3
     assert f"loss {100 * loss:+.3g} %" in stdout

@@ -19,6 +19,7 @@ import warnings
 from importlib import import_module
 
 from ..errors import OptionError
+from ..outcome import record_warnings
 from .result import Certificate, CertificateCheck, Design, SolveStats, verify_controller
 
 __all__ = ["hinfsyn", "Design", "SolveStats", "Certificate", "CertificateCheck",
@@ -54,8 +55,7 @@ def hinfsyn(P, nmeas: int, ncon: int, method: str = "lmi", **options) -> Design:
         ``warnings`` lists what the method warned about (the warnings are also emitted).
     """
     func = method_function(method)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    with record_warnings() as caught:  # thread-safe, unlike warnings.catch_warnings
         design = func(P, nmeas, ncon, **options)
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
