@@ -19,6 +19,7 @@ plant's order) or ``method="youla"`` (Q over a Laguerre basis, one LMI per chann
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass
 
@@ -173,6 +174,12 @@ def design_robust(problem: Problem, method: str, form: str, spec: RobustSpec,
     if method not in ("lmi", "youla"):
         raise OptionError(f"method: robust constraints (robust_stability, control_bound, "
                           f"pole_radius) need method 'lmi' or 'youla', got {method!r}")
+    accepted = set(inspect.signature(multiobjective).parameters) - {
+        "P", "nmeas", "ncon", "minimize", "constraints", "region", "method"}
+    unknown = sorted(set(options) - accepted)
+    if unknown:
+        raise OptionError(f"{unknown[0]}: not an option of the constrained design "
+                          f"(lmi_gimc.multiobjective takes {sorted(accepted)})")
     P, rows = robust_plant(problem, form, spec)
     region = None
     if spec.pole_radius is not None:

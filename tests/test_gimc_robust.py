@@ -163,6 +163,7 @@ def test_youla_route_of_multiobjective_against_riccati():
     (dict(robust_stability="yes"), lg.OptionError, "robust_stability"),
     (dict(control_bound=10.0, method="riccati"), lg.OptionError, "method"),
     (dict(pole_radius=100.0, method="lmi"), lg.OptionError, "pole_radius"),
+    (dict(control_bound=10.0, regularize=1e-3), lg.OptionError, "regularize"),
 ])
 def test_bad_arguments(kwargs, error, match):
     method = kwargs.pop("method", "youla")
