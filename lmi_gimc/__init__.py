@@ -20,6 +20,9 @@ Controller files and sampled implementations
     save_controller, load_controller, export_design, discrete_implementation
 Errors
     LmiGimcError, ProblemError, AssumptionError, SolverError, InfeasibleError, ...
+Multiobjective synthesis
+    multiobjective(P, nmeas, ncon, minimize=Hinf(...) | H2(...), constraints=[...],
+    region=Region(...)), MultiobjectiveDesign
 """
 
 from __future__ import annotations
@@ -47,6 +50,7 @@ from .formulation import (
 )
 from .gimc import GimcLoop, robust_stability
 from .gimc_design import GimcDesign, design_gimc, problem_plant
+from .gimc_robust import RobustSpec
 from .norms import hinf_norm
 from .pipeline import MixedSensitivityDesign, design_problem
 from .problem import Problem, load_problem, problem_from_dict
@@ -60,6 +64,7 @@ from .synthesis import (
     verify_controller,
 )
 from .synthesis.h2 import h2_norm, h2syn
+from .synthesis.multiobjective import H2, Hinf, MultiobjectiveDesign, Region, multiobjective
 from .synthesis.youla import (
     DCGain,
     HighFrequencyGain,
@@ -139,4 +144,11 @@ __all__ = [
     "InfeasibleError",
     "VerificationError",
     "OptionError",
+    # multiobjective synthesis (H∞/H2 channels, pole regions)
+    "multiobjective",
+    "Hinf",
+    "H2",
+    "Region",
+    "MultiobjectiveDesign",
+    "RobustSpec",
 ]

@@ -35,9 +35,12 @@ from .gimc import (
     json_number,
     robust_stability,
 )
+from .gimc_robust import RobustSpec, design_robust, robust_spec
+from .norms import hinf_norm
 from .problem import Problem
 from .simulate import TimeResponse, simulate
 from .synthesis import METHODS, Design, hinfsyn
+from .synthesis.multiobjective import MultiobjectiveDesign
 from .synthesis.youla import (
     Channel,
     DCGain,
@@ -305,7 +308,8 @@ def synthesize_problem(problem: Problem, method: str = "lmi", *, form: str | Non
 
 
 def design_gimc(problem: Problem, method: str = "lmi", *, form: str | None = None,
-                **options) -> GimcDesign:
+                robust_stability: bool | None = None, control_bound: float | None = None,
+                pole_radius: float | None = None, **options) -> GimcDesign:
     """Design the GIMC Youla parameter Q of ``problem`` with ``method``.
 
     Parameters
@@ -318,6 +322,12 @@ def design_gimc(problem: Problem, method: str = "lmi", *, form: str | None = Non
     form : {"open", "closed"} or None
         Q-design plant (see :func:`lmi_gimc.gimc_plant`); default from the problem's
         ``[design]`` table, else ``"open"`` (the paper's choice).
+    robust_stability, control_bound, pole_radius
+        Constraints of a robust design (:mod:`lmi_gimc.gimc_robust`): ``‖W_Δ T‖∞ ≤ 1``
+        for the problem's uncertainty, ``‖T_ud‖∞ ≤ control_bound``, Q's poles in
+        ``|s| ≤ pole_radius`` (rad/s); default from the ``[design]`` table. With any of
+        them the cost is minimised by :func:`lmi_gimc.multiobjective` (``method`` "lmi":
+        SGC LMIs; "youla": Q over a Laguerre basis, ``basis=`` to choose it).
     **options
         Passed to the synthesis method (e.g. ``backoff``, ``basis``, ``regularize``).
         For ``method="youla"`` the problem file's ``[design.youla]`` specifications
@@ -327,10 +337,18 @@ def design_gimc(problem: Problem, method: str = "lmi", *, form: str | None = Non
     -------
     GimcDesign
         ``.Q`` (with ``u = K0 (r − y) − Q f``), ``.design`` (the verified Design of the
-        Q-design plant), the loops and their analysis.
+        Q-design plant), the loops and their analysis; ``.multiobjective`` the verified
+        constrained design (every channel's exact norm) when constrained.
     """
     if problem.K0 is None:
         raise ProblemError("GIMC needs an outer controller K0", file=problem.path, key="K0")
+    spec = robust_spec(problem, robust_stability, control_bound, pole_radius)
+    if spec.active:
+        form = gimc_form(problem, form)
+        mo = design_robust(problem, method, form, spec, **options)
+        return GimcDesign(problem=problem, method=method, form=form, design=mo.design,
+                          Q=q_from_controller(mo.controller), robust=spec,
+                          multiobjective=mo)
     design = synthesize_problem(problem, method, form=form, **options)
     return GimcDesign(problem=problem, method=method, form=gimc_form(problem, form),
                       design=design, Q=q_from_controller(design.controller))
@@ -381,6 +399,8 @@ class GimcDesign:
     design: Design
     Q: ct.StateSpace
     omega: np.ndarray = field(default_factory=lambda: np.logspace(-3, 4, 1400))
+    robust: RobustSpec | None = None
+    multiobjective: MultiobjectiveDesign | None = None
 
     # -- loops -----------------------------------------------------------------------------
     @cached_property
@@ -405,6 +425,24 @@ class GimcDesign:
         """Small-gain test for the problem's multiplicative uncertainty, PI and GIMC
         (a constant bound 1 when the problem has no uncertainty)."""
         return {"PI": self._rs(self.pi_loop), "GIMC": self._rs(self.loop)}
+
+    @cached_property
+    def control_gain(self) -> dict[str, float]:
+        """Exact ``‖T_ud‖∞`` at the nominal plant, PI and GIMC: the gain from an output
+        disturbance to the plant input (``T_ud = −S0 (K0 + Q)``)."""
+        return {"PI": float(hinf_norm(self.pi_loop.maps()["ud"])),
+                "GIMC": float(hinf_norm(self.loop.maps()["ud"]))}
+
+    def constraints_summary(self) -> dict[str, Any] | None:
+        """The robust design's constraints and every channel's exact norm (None when
+        unconstrained)."""
+        if self.robust is None or self.multiobjective is None:
+            return None
+        mo = self.multiobjective
+        return {**self.robust.to_dict(), "method": mo.method, "verified": mo.verified,
+                "conservative": bool(mo.info.get("conservative", True)),
+                "channels": [c.summary() for c in mo.channels],
+                "region": None if mo.region is None else mo.region.summary()}
 
     @cached_property
     def rejection_improvement_db(self) -> dict[float, float]:
@@ -478,6 +516,8 @@ class GimcDesign:
             "Q_poles": pole_list(self.Q),
             "fastest_Q_pole": self.design.fastest_controller_pole,
             "robust_stability": {k: v.to_dict() for k, v in self.robust_stability.items()},
+            "control_gain": {k: json_number(v) for k, v in self.control_gain.items()},
+            "constraints": self.constraints_summary(),
             "rejection_improvement_db": {str(k): json_number(v) for k, v in
                                          self.rejection_improvement_db.items()},
             "max_rejection_improvement_db": json_number(max_imp),

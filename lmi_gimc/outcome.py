@@ -120,7 +120,7 @@ class _WarningRouter:
         logs.append(log)
         with self._lock:
             if self._users == 0:
-                if warnings.showwarning is not self._show:
+                if warnings.showwarning != self._show:  # bound methods: equal, not identical
                     self._previous = warnings.showwarning
                     warnings.showwarning = self._show
                 warnings.simplefilter("always")
@@ -131,7 +131,7 @@ class _WarningRouter:
             with self._lock:
                 self._users -= 1
                 if self._users == 0:
-                    if warnings.showwarning is self._show:
+                    if warnings.showwarning == self._show:
                         warnings.showwarning = self._previous
                     with contextlib.suppress(ValueError):
                         warnings.filters.remove(self._ALWAYS)

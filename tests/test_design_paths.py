@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import lmi_gimc as lg
+from lmi_gimc.gimc_robust import robust_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEM_FILES = sorted((ROOT / "problems").glob("*.toml"))
@@ -33,6 +34,13 @@ def three_paths(problem: lg.Problem, method: str, **options):
     return direct, row, table.iloc[0]
 
 
+def three_paths_rows(problem: lg.Problem, method: str):
+    """``(compare row, sweep row)`` of one problem and method."""
+    (row,) = lg.compare(problem, (method,))
+    table = lg.run_sweep(problem, [], (method,), executor="serial", progress=False)
+    return row, table.iloc[0]
+
+
 # The three paths run the same code on the same numbers in one process (the sweep's point
 # is the problem rebuilt from its plain data, which round-trips every float exactly), so
 # γ_opt, the exact norm and the verdict agree exactly: no tolerance.
@@ -40,6 +48,16 @@ def three_paths(problem: lg.Problem, method: str, **options):
 @pytest.mark.parametrize("method", ["lmi", "riccati"])
 def test_every_problem_file_gives_one_design_on_every_path(path, method):
     problem = lg.load_problem(path)
+    if robust_spec(problem).active:
+        # a constrained [design] table that this method does not meet on the seed (lmi:
+        # the SGC route fails on ||T|| <= 1; riccati takes no constraints): the same
+        # library error on every path
+        with pytest.raises(lg.LmiGimcError) as exc:
+            lg.design_problem(problem, method)
+        row, swept = three_paths_rows(problem, method)
+        assert row.status == swept["status"] == "failed"
+        assert row.reason == swept["reason"] and type(exc.value).__name__ in row.reason
+        return
     if method == "riccati" and not regular(problem):
         # a singular problem: the same refusal on every path
         with pytest.raises(lg.AssumptionError):

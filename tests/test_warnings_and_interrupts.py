@@ -153,3 +153,24 @@ def test_ctrl_c_stops_a_local_sweep_and_keeps_its_finished_rows(tmp_path):
     # otherwise), so running the sweep again computes just that one
     kept = read_results(out)
     assert list(kept["point"]) == [0, 2] and set(kept["status"]) == {"ok"}
+
+
+def test_sequential_recorders_restore_showwarning():
+    """After two recorders in a row the process's showwarning is the original again, and
+    a warning outside any recorder reaches it (no self-referential chain)."""
+    seen = []
+    saved = warnings.showwarning
+    warnings.showwarning = lambda message, *args, **kwargs: seen.append(str(message))
+    try:
+        mine = warnings.showwarning
+        for _ in range(2):
+            with record_warnings() as log:
+                warnings.warn("inside", UserWarning)
+            assert [str(m.message) for m in log] == ["inside"]
+        assert warnings.showwarning is mine
+        with warnings.catch_warnings():
+            warnings.simplefilter("always")
+            warnings.warn("outside", UserWarning)
+        assert seen == ["outside"]
+    finally:
+        warnings.showwarning = saved
