@@ -323,6 +323,14 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
                 solver_options, scale, formulation)
     if method == "youla":
         return _youla(st, basis, t_start)
+    return _sgc(st, conditioning=conditioning, backoff=backoff, strictness=strictness,
+                kappa_max=kappa_max, max_passes=max_passes, pass_rtol=pass_rtol,
+                t_start=t_start)
+
+
+def _sgc(st, *, conditioning, backoff, strictness, kappa_max, max_passes, pass_rtol,
+         t_start) -> MultiobjectiveDesign:
+    """The SGC route: the optimum by rescaling passes, then a verified controller."""
     ps = passes.optimum_passes(st.form, st.bs, st.specs, _levels(st.specs), st.parts,
                                st.solver, st.options, max_passes=max_passes,
                                pass_rtol=pass_rtol)
