@@ -27,6 +27,25 @@ def seed_mixsens(W2=0.1):
                                    W3)
 
 
+def sp_example_2_11_plant():
+    """python-control's robust_test.py mixsyn case: Skogestad–Postlethwaite example 2.11
+    with ωB = 10, A = 1e-4, W2 = 1 (SB10AD: γ = 1.3659253)."""
+    s = ct.tf([1, 0], 1)
+    G = 200 / (10 * s + 1) / (0.05 * s + 1) ** 2
+    W1 = (s / 1.5 + 10) / (s + 10 * 1e-4)
+    return mixed_sensitivity_plant(G, W1, ct.tf(1, 1))
+
+
+def sp_example_3_8_plant(wb1: float, wb2: float):
+    """Skogestad–Postlethwaite example 3.8 (2×2), W1 = diag((s/1.5 + ωB)/(s + 1e-4·ωB)), W2 = 1."""
+    G = ct.tf([[[1.0], [1.0]], [[2.0, 1.0], [2.0]]], [[[0.2, 1.2, 1.0]] * 2] * 2)
+
+    def wp(wb):
+        return ct.ss(ct.tf([1 / 1.5, wb], [1, wb * 1e-4]))
+
+    return mixed_sensitivity_plant(G, ct.append(wp(wb1), wp(wb2)), ct.tf(1, 1))
+
+
 @pytest.fixture
 def seed_singular():
     return seed_plant(None)

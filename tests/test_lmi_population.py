@@ -31,6 +31,7 @@ import warnings
 import control as ct
 import numpy as np
 import pytest
+from conftest import sp_example_2_11_plant, sp_example_3_8_plant
 
 import lmi_gimc as lg
 from lmi_gimc.bilinear import bilinear_to_continuous, bilinear_to_discrete, tustin_alpha
@@ -186,23 +187,11 @@ def test_python_control_exact_solution_example():
 def test_python_control_mixsyn_example():
     """python-control's robust_test.py mixsyn case: Skogestad–Postlethwaite example 2.11
     with ωB = 10, A = 1e-4, W2 = 1; the book gives γ ≈ 1.37, SB10AD 1.3659253."""
-    s = ct.tf([1, 0], 1)
-    G = 200 / (10 * s + 1) / (0.05 * s + 1) ** 2
-    W1 = (s / 1.5 + 10) / (s + 10 * 1e-4)
-    P = lg.mixed_sensitivity_plant(G, W1, ct.tf(1, 1))
+    P = sp_example_2_11_plant()
     d = lg.hinfsyn(P, 1, 1, method="lmi")
     assert d.verified
     assert abs(d.gamma_opt - 1.3659253) <= 0.5e-7 + d.gamma_opt_accuracy
     assert d.gamma_opt == pytest.approx(1.3659253, rel=REL_TOL)
-
-
-def _sp38(wb1: float, wb2: float):
-    G = ct.tf([[[1.0], [1.0]], [[2.0, 1.0], [2.0]]], [[[0.2, 1.2, 1.0]] * 2] * 2)
-
-    def wp(wb):
-        return ct.ss(ct.tf([1 / 1.5, wb], [1, wb * 1e-4]))
-
-    return lg.mixed_sensitivity_plant(G, ct.append(wp(wb1), wp(wb2)), ct.tf(1, 1))
 
 
 @pytest.mark.parametrize("wb, gamma", [((0.25, 25.0), 2.91618), ((25.0, 0.25), 6.72285)],
@@ -210,7 +199,7 @@ def _sp38(wb1: float, wb2: float):
 def test_sp_example_3_8_designs_2_and_3(wb, gamma):
     """problems/sp_example_3_8_mimo.toml [paper]: designs 2 and 3 (the book prints 2.92
     and 6.73; SB10AD gives 2.91618 and 6.72285 to the digits shown)."""
-    d = lg.hinfsyn(_sp38(*wb), 2, 2, method="lmi")
+    d = lg.hinfsyn(sp_example_3_8_plant(*wb), 2, 2, method="lmi")
     assert d.verified
     assert abs(d.gamma_opt - gamma) <= 0.5e-5 + d.gamma_opt_accuracy
     assert d.gamma_opt == pytest.approx(gamma, rel=REL_TOL)
