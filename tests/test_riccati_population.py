@@ -26,7 +26,7 @@ from conftest import sp_example_2_11_plant, sp_example_3_8_plant
 
 import lmi_gimc as lg
 from lmi_gimc.bilinear import bilinear_to_continuous, bilinear_to_discrete, tustin_alpha
-from lmi_gimc.population import draw_population
+from lmi_gimc.population import draw_population, draw_problem
 from lmi_gimc.synthesis.riccati import gamma_lower_bound
 
 #: 60 draws of seed 7: about 50 regular ones, continuous and discrete, SISO and MIMO
@@ -124,11 +124,41 @@ def test_sp_example_3_8_designs_2_and_3(wb, gamma):
 
 def test_stated_accuracy_brackets_the_optimum_on_a_hard_draw():
     """A draw whose X solution spans 1e10 (a fast high-pass weight mode): the γ test is
-    decided on the symplectically scaled equation, so the bracket is honest."""
+    decided on the symplectically scaled equation, so the bracket is honest. Its failures
+    within 8e-5 of the optimum have sigma_min(X₁) below the error bound of their stable
+    basis, so they do not end the bracket (docs/riccati.md, "Honest bracket")."""
     p = next(q for q in draw_population(60, 1) if q.seed == 100044)
     d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati")
-    lo, hi = d.gamma_opt - d.gamma_opt_accuracy, d.gamma_opt
-    assert (lo, hi) == pytest.approx((1.9892384, 1.9892384), rel=1e-7)
+    lo, hi = d.gamma_opt - d.gamma_opt_accuracy, d.gamma_opt + d.gamma_opt_accuracy
+    assert d.gamma_opt == pytest.approx(1.9892384, rel=1e-7)  # SB10AD and the LMI
+    assert lo <= 1.9892384 * (1 - 1e-7) and 1.9892384 * (1 + 1e-7) <= hi
+    assert d.gamma_opt_accuracy <= 1e-4 * d.gamma_opt
     assert not lg.synthesis.riccati.riccati_feasible(p.plant, 1, 1, lo * (1 - 1e-9))[0]
     assert lg.synthesis.riccati.riccati_feasible(p.plant, 1, 1, hi * (1 + 1e-9))[0]
     assert math.isfinite(d.gamma) and d.gamma <= d.gamma_target
+
+
+#: draws of the 1000-draw campaign (benchmarks/STRESS.md, commit b23f7fc) whose Riccati
+#: bracket missed the optimum, with the evidence: the exact norm of another method's
+#: verified controller there (an upper bound on the optimum; None where the evidence is
+#: the sound lower bound of gamma_lower_bound instead)
+ONCE_WRONG = {
+    100059: 5.495963904341274,  # slycot's controller
+    100155: 0.019391276836279486,  # the Youla design's (ZOH, cond(I - A) = 4e15)
+    100327: 0.5840168347097335,  # the Youla design's
+    200172: 0.7345119789189691,  # the LMI design's
+    100187: None,
+    200141: None,
+}
+
+
+@pytest.mark.parametrize("seed", sorted(ONCE_WRONG))
+def test_bracket_holds_on_the_campaign_draws_it_once_missed(seed):
+    p = draw_problem(seed)
+    d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati")
+    assert d.verified
+    lower = gamma_lower_bound(p.plant, p.nmeas, p.ncon)["bound"]
+    upper = ONCE_WRONG[seed] if ONCE_WRONG[seed] is not None else d.gamma
+    assert d.gamma_opt - d.gamma_opt_accuracy <= upper * (1 + SLACK)
+    assert d.gamma_opt + d.gamma_opt_accuracy >= lower * (1 - SLACK)
+    assert d.gamma_opt_accuracy <= 1e-2 * d.gamma_opt  # honest, and still informative

@@ -80,6 +80,9 @@ class CareSolution:
     ``axis_distance`` the smallest ``|Re λ|/‖H‖₁`` over the reduced Hamiltonian's
     eigenvalues (``inf`` when none), ``cond_x1`` the condition number of ``X₁``,
     ``deflation`` the basis used (its ``k`` stable modes removed).
+    ``subspace_error`` bounds the rounding error of the orthonormal stable basis
+    ``[X₁; X₂]`` (LAPACK's ``ε‖H‖_F / sep`` with ``sep`` from dtrsen; ``nan`` when not
+    computed): ``sigma_min`` below it cannot tell a singular ``X₁`` from a regular one.
     """
 
     X: np.ndarray | None
@@ -90,6 +93,7 @@ class CareSolution:
     deflation: Deflation
     margin: float = math.nan
     axis_margin: float = math.nan
+    subspace_error: float = math.nan
 
     @property
     def deflated(self) -> int:
@@ -219,7 +223,7 @@ def solve_care(A: np.ndarray, R: np.ndarray, Q: np.ndarray, *, q_scale: float,
     if Vr is not None:
         X = Vr @ X @ Vr.T
     return CareSolution(X, "", sol.sigma_min, sol.axis_distance, sol.cond_x1, deflation,
-                        sol.margin, sol.axis_margin)
+                        sol.margin, sol.axis_margin, sol.subspace_error)
 
 
 def _axis_margin(lam: np.ndarray, on_axis: np.ndarray, h_norm: float) -> float:
@@ -231,6 +235,20 @@ def _axis_margin(lam: np.ndarray, on_axis: np.ndarray, h_norm: float) -> float:
     w = np.sort(lam[on_axis].imag)
     gap = float(np.min(np.diff(w))) if w.size > 1 else 0.0
     return -((0.5 * gap / scale) ** 2)
+
+
+def _subspace_error(T: np.ndarray, Z: np.ndarray, k: int) -> float:
+    """``ε‖T‖_F / sep(T₁₁, T₂₂)`` for the leading ``k``-dimensional invariant subspace of
+    the ordered Schur form ``T`` (LAPACK Users' Guide, §4.8: its error bound)."""
+    n = T.shape[0]
+    select = np.zeros(n, dtype=np.int32)
+    select[:k] = 1
+    m = k * (n - k)
+    *_, sep, info = lapack.dtrsen(select, T, Z, job="V", lwork=max(1, n, 2 * m),
+                                  liwork=max(1, m))
+    if info != 0 or not sep > 0:
+        return math.inf
+    return float(_EPS * np.linalg.norm(T) / sep)
 
 
 def _hamiltonian_matrix(A: np.ndarray, R: np.ndarray, Q: np.ndarray) -> np.ndarray:
@@ -248,7 +266,7 @@ def _reduced(A: np.ndarray, R: np.ndarray, Q: np.ndarray, deflation: Deflation,
     if not np.isfinite(H).all():
         return CareSolution(None, "Hamiltonian has non-finite entries", 0.0, 0.0, math.inf,
                             deflation)
-    _, Z, sdim, lam = _ordered_schur(H)
+    T, Z, sdim, lam = _ordered_schur(H)
     h_norm = float(np.abs(H).sum(axis=0).max())
     axis = float(np.min(np.abs(lam.real))) / max(h_norm, np.finfo(float).tiny)
     on_axis = np.abs(lam.real) <= AXIS_RTOL * np.abs(lam) + AXIS_ATOL * h_norm
@@ -260,6 +278,7 @@ def _reduced(A: np.ndarray, R: np.ndarray, Q: np.ndarray, deflation: Deflation,
         return CareSolution(None, f"stable invariant subspace has dimension {sdim}, not {r}",
                             0.0, axis, math.inf, deflation, axis_margin=am)
     X1, X2 = Z[:r, :r], Z[r:, :r]
+    sub = _subspace_error(T, Z, r)
     s = np.linalg.svd(X1, compute_uv=False)
     cond = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
     if not cond <= X1_COND_MAX:
@@ -267,7 +286,7 @@ def _reduced(A: np.ndarray, R: np.ndarray, Q: np.ndarray, deflation: Deflation,
         c = float(U[:, -1] @ X2 @ Vt[-1])  # X u = (c/σ) u along the smallest σ of X1
         margin = min(float(s[-1] / c) if c != 0 else 0.0, 0.0)
         return CareSolution(None, "X1 is (numerically) singular: the solution is at infinity",
-                            float(s[-1]), axis, cond, deflation, margin, am)
+                            float(s[-1]), axis, cond, deflation, margin, am, sub)
     X = np.linalg.solve(X1.T, X2.T).T
     X = 0.5 * (X + X.T)
     ev = np.linalg.eigvalsh(X)
@@ -281,8 +300,8 @@ def _reduced(A: np.ndarray, R: np.ndarray, Q: np.ndarray, deflation: Deflation,
         if ev[0] < -tol:
             return CareSolution(None, f"solution is not positive semidefinite "
                                 f"(λ_min = {ev[0]:.3g})", float(s[-1]), axis, cond,
-                                deflation, min(margin, -abs(margin)), am)
-    return CareSolution(X, "", float(s[-1]), axis, cond, deflation, margin, am)
+                                deflation, min(margin, -abs(margin)), am, sub)
+    return CareSolution(X, "", float(s[-1]), axis, cond, deflation, margin, am, sub)
 
 
 def care_residual(A, R, Q, X, q_scale: float = 0.0) -> float:

@@ -56,7 +56,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
 
@@ -110,6 +110,11 @@ _MAX_DOUBLINGS = 60
 #: cap on the levels tried above the design level when a controller fails verification
 _MAX_RAISES = 8
 _EPS = float(np.finfo(float).eps)
+#: sigma_min(X₁) within this fraction of LAPACK's error bound ε‖H‖_F/sep of the stable
+#: basis is taken as rounding (the bound is pessimistic: docs/riccati.md, "Honest bracket")
+SIGMA_FLOOR = 1.0
+#: relative step above γ_opt of the controller whose verified norm bounds the optimum
+PROBE_STEP = 1e-6
 
 
 def continuous_equivalent(P) -> tuple[ct.StateSpace, float]:
@@ -496,9 +501,10 @@ class _Test:
     ``"X axis"``, ``"Y axis"`` (squared distance of the Hamiltonian's spectrum from the
     axis). Each tends to zero linearly in γ at its own boundary. ``failed`` names the
     margin of the failed condition (``""`` when feasible, ``"D11"`` for condition (i)).
-    ``certain`` is False for a failure that rounding alone can cause (``R̄`` singular
-    in floating point: ``γ²`` below the rounding of ``‖D1•‖²``); such a γ is not a sound
-    lower bound.
+    ``certain`` is False for an outcome that rounding alone can cause: ``R̄`` singular
+    in floating point, a meeting on the imaginary axis with no measurable gap. An
+    uncertain failure is not a sound lower bound, an uncertain pass not a sound upper
+    bound.
     """
 
     ok: bool
@@ -515,7 +521,8 @@ class _Test:
 
 def _care_diag(s: CareSolution) -> dict[str, Any]:
     return {"sigma_min": s.sigma_min, "axis_distance": s.axis_distance,
-            "cond_X1": s.cond_x1, "deflated": s.deflated, "margin": s.margin}
+            "cond_X1": s.cond_x1, "deflated": s.deflated, "margin": s.margin,
+            "subspace_error": s.subspace_error}
 
 
 def _solve_side(nrm: _Normalized, side: str, gamma: float):
@@ -542,6 +549,25 @@ def _side_margins(side: str, s: CareSolution | None, margins: dict[str, float]) 
     return f"{side} axis" if "imaginary axis" in s.reason else side
 
 
+def _side_certain(s: CareSolution | None, passed: bool) -> bool:
+    """Is the outcome of one equation beyond rounding?
+
+    A meeting on the imaginary axis is sure when the axis margin is measurably nonzero
+    (a gap between the eigenvalues on the axis, or a distance from it); the sign of the
+    solution when ``sigma_min(X₁)`` exceeds ``SIGMA_FLOOR`` times the error bound of the
+    stable basis it comes from.
+    """
+    if s is None:
+        return False
+    axis_clear = not (math.isfinite(s.axis_margin) and s.axis_margin == 0.0)
+    if "imaginary axis" in s.reason or "dimension" in s.reason:
+        return axis_clear
+    if s.X is not None and not math.isfinite(s.subspace_error):
+        return True  # nothing left to solve after deflation
+    sign_clear = not s.sigma_min <= SIGMA_FLOOR * s.subspace_error
+    return sign_clear and (axis_clear or not passed)
+
+
 def _test(nrm: _Normalized, gamma: float) -> _Test:
     """Conditions (i)–(iv) of [ZDG96, Thm 17.1] at γ on the normalised plant, D22 = 0."""
     gamma = float(gamma)
@@ -556,21 +582,22 @@ def _test(nrm: _Normalized, gamma: float) -> _Test:
     key = _side_margins("X", sx, margins)
     diag = {"X": {} if sx is None else _care_diag(sx)}
     if X is None:
-        return _Test(False, f"condition (ii), X-Riccati: {why}", gamma, key, sx is not None,
-                     margins=margins, diag=diag)
+        return _Test(False, f"condition (ii), X-Riccati: {why}", gamma, key,
+                     _side_certain(sx, False), margins=margins, diag=diag)
     Y, why, sy = _solve_side(nrm, "Y", gamma)
     key = _side_margins("Y", sy, margins)
     diag["Y"] = {} if sy is None else _care_diag(sy)
     if Y is None:
-        return _Test(False, f"condition (iii), Y-Riccati: {why}", gamma, key, sy is not None,
-                     X=X, margins=margins, diag=diag)
+        return _Test(False, f"condition (iii), Y-Riccati: {why}", gamma, key,
+                     _side_certain(sy, False), X=X, margins=margins, diag=diag)
     zero = not (X.any() and Y.any())
     rho = 0.0 if zero else float(np.max(np.abs(np.linalg.eigvals(X @ Y))))
     margins["rho"] = 1.0 - rho / gamma**2
     if not rho < gamma**2:
         return _Test(False, f"condition (iv): rho(X Y) = {rho:.6g} >= gamma^2 = "
                      f"{gamma**2:.6g}", gamma, "rho", True, X, Y, rho, margins, diag)
-    return _Test(True, "", gamma, "", True, X, Y, rho, margins, diag)
+    sure = _side_certain(sx, True) and _side_certain(sy, True)
+    return _Test(True, "", gamma, "", sure, X, Y, rho, margins, diag)
 
 
 def riccati_feasible(P, nmeas: int, ncon: int, gamma: float):
@@ -607,7 +634,8 @@ class _Search:
     """Result of :func:`_gamma_search`: the bracket ``[lower, gamma_opt]`` and its tests.
 
     ``lower`` is the largest γ that failed the test for a reason rounding cannot cause
-    (or the Parrott bound, or 0): a sound lower bound."""
+    (or the Parrott bound, or 0): a sound lower bound. ``upper`` is the smallest γ that
+    passed it beyond rounding (``inf`` if none): a sound upper bound."""
 
     gamma_opt: float
     lower: float
@@ -616,6 +644,8 @@ class _Search:
     doublings: int
     bracket: tuple[float, float]
     upper_start: float
+    upper: float = math.inf
+    note: str = ""
 
 
 def _secant(a: _Test, b: _Test, key: str) -> float | None:
@@ -753,7 +783,28 @@ def _gamma_search(nrm: _Normalized, gtol: float, max_iter: int) -> _Search:
             lo, lo_t = g, t
             sound = g if t.certain else sound
         slow = slow + 1 if hi - lo > 0.5 * width else 0
-    return _Search(hi, sound, hi_t, steps + doublings + 1, doublings, bracket, start)
+    upper = min((t.gamma for t in feasible if t.certain), default=math.inf)
+    return _Search(hi, sound, hi_t, steps + doublings + 1, doublings, bracket, start, upper)
+
+
+def _certify(nrm: _Normalized, search: _Search, gtol: float, reach: float,
+             skip: float = 0.0) -> _Search:
+    """Widen the bracket to outcomes beyond rounding: tests at ``γ_opt(1 ∓ δ)``, δ growing
+    tenfold from ``10·gtol`` up to ``reach``, until a sure failure below and a sure pass
+    (or a verified norm, already in ``search.upper``) above; tests are made only where
+    the search's own ends are uncertain. Below, δ starts at ``skip``, if larger."""
+    g0, lower, upper, extra = search.gamma_opt, search.lower, search.upper, 0
+    for sign in (-1.0, 1.0):
+        delta = max(10.0 * gtol, skip if sign < 0 else 0.0)
+        while delta <= reach and (g0 - lower if sign < 0 else upper - g0) > delta * g0:
+            t = _test(nrm, g0 * (1.0 + sign * delta))
+            extra += 1
+            if t.certain and not t.ok:
+                lower = max(lower, t.gamma)
+            elif t.certain and t.ok:
+                upper = min(upper, t.gamma)
+            delta *= 10.0
+    return replace(search, lower=lower, upper=upper, iterations=search.iterations + extra)
 
 
 # ---------------------------------------------------------------------------------------
@@ -1210,16 +1261,45 @@ def _controller(nrm: _Normalized, t: _Test):
                       status="not_causal", hint="use method='lmi'")
 
 
-def _accuracy(search: _Search, delivered_norm: float, nrm: _Normalized):
-    """``(gamma_opt, accuracy, note)``: a verified norm below the bracket widens it."""
-    if delivered_norm >= search.lower * (1.0 - 1e-9):
-        return search.gamma_opt, search.gamma_opt - search.lower, None
-    lower = max(_parrott_d_bound(nrm), _frequency_parrott_bound(nrm.blocks())[0])
-    g = min(search.gamma_opt, delivered_norm)
-    note = (f"a verified controller reached {delivered_norm:.6g}, below the bracket "
-            f"[{search.lower:.6g}, {search.gamma_opt:.6g}]: the stated accuracy reaches "
-            f"down to the sound lower bound {lower:.6g}")
-    return g, max(g - lower, 4.0 * _EPS * g), note
+def _probe(P, nmeas: int, ncon: int, nrm: _Normalized, level: float) -> float:
+    """Verified norm of the central controller at ``level`` (``inf`` if none)."""
+    t = _test(nrm, level)
+    if not t.ok:
+        return math.inf
+    try:
+        v = verify_controller(P, _controller(nrm, t)[0], nmeas, ncon)
+    except LmiGimcError:
+        return math.inf
+    return float(v["gamma"]) if v["stable"] else math.inf
+
+
+def _bracket(P, nmeas: int, ncon: int, nrm: _Normalized, search: _Search,
+             delivered_norm: float, gtol: float) -> _Search:
+    """The search's bracket made sound: a controller verified just above γ_opt bounds
+    the optimum above; one verified below a failure shows the test's data off by more
+    than its margins (rounding in the bilinear map, balancing, normalisation), and the
+    lower end then moves below it by twice that offset."""
+    probe = _probe(P, nmeas, ncon, nrm, search.gamma_opt * (1.0 + PROBE_STEP))
+    verified = min(delivered_norm, probe)
+    search = _certify(nrm, replace(search, upper=min(search.upper, verified)), gtol, 0.1)
+    if verified < search.lower * (1.0 - 1e-9):
+        skip = 2.0 * (search.gamma_opt - verified) / verified
+        floor = max(_parrott_d_bound(nrm), _frequency_parrott_bound(nrm.blocks())[0])
+        note = (f"a verified controller reached {verified:.6g}, below the failure of the "
+                f"Riccati test at {search.lower:.6g}: the lower end of the stated accuracy "
+                f"is a failure {skip:.2g} (relative) further below, or a sound bound")
+        search = replace(search, gamma_opt=verified, lower=min(floor, verified), note=note)
+        search = _certify(nrm, search, gtol, 0.1, skip)
+    return search
+
+
+def _accuracy(search: _Search, floor: float):
+    """``(gamma_opt, accuracy, note)``: the optimum lies in ``[lower, upper]`` of the
+    bracket of :func:`_bracket`; the accuracy is at least ``floor`` relative (the
+    rounding of the maps to the test's coordinates)."""
+    lower, upper = search.lower, search.upper
+    g = min(max(search.gamma_opt, lower), upper)
+    return g, max(abs(g - lower), abs(upper - g), floor * g), search.note or None
 
 
 def _info(search, delivered, nrm, t_start, t_split, reg_used, note, gtol, backoff):
@@ -1312,7 +1392,10 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gtol: float = 1e-9, backoff: fl
     t1 = time.perf_counter()
     search = _gamma_search(nrm, gtol, int(max_iter))
     delivered = _deliver(P, nmeas, ncon, nrm, search, gamma, backoff)
-    gamma_opt, accuracy, acc_note = _accuracy(search, delivered.verification["gamma"], nrm)
+    # the bracket is on P_design's optimum: a norm verified on P bounds it only if equal
+    norm = delivered.verification["gamma"] if reg_used is None else math.inf
+    search = _bracket(P_design, nmeas, ncon, nrm, search, norm, gtol)
+    gamma_opt, accuracy, acc_note = _accuracy(search, 10.0 * gtol)
     note = "; ".join(x for x in (note, acc_note) if x) or None
     info = _info(search, delivered, nrm, t0, t1, reg_used, note, gtol,
                  backoff if gamma is None else None)
