@@ -56,6 +56,7 @@ from .pipeline import MixedSensitivityDesign, design_problem
 from .problem import Problem, load_problem, problem_from_dict
 from .sweep import parse_param_spec, run_sweep
 from .synthesis import (
+    BoundedRealCertificate,
     Certificate,
     CertificateCheck,
     Design,
@@ -97,6 +98,7 @@ __all__ = [
     "h2_norm",
     "Design",
     "SolveStats",
+    "BoundedRealCertificate",
     "Certificate",
     "CertificateCheck",
     "verify_controller",

@@ -206,13 +206,14 @@ class RobustStability:
 def robust_stability(loop: GimcLoop, weight=None, bound: float = 1.0) -> RobustStability:
     """Robust stability against multiplicative uncertainty (small-gain theorem).
 
-    ``weight`` (a transfer function) or a constant ``bound`` on ``‖Δ‖∞``. The condition is
-    ``‖W_Δ T‖∞ ≤ 1`` with ``T = S0 G_N (K0 + Q)`` — sufficient, and necessary for
-    unstructured Δ. (The paper's eq. (9) writes ``K0 − Q``: a sign typo, see
+    The uncertainty is ``W_Δ = bound · weight`` (``weight`` a transfer function, ``1``
+    when omitted; ``bound`` on ``‖Δ‖∞``), as in :mod:`lmi_gimc.gimc_robust`. The
+    condition is ``‖W_Δ T‖∞ ≤ 1`` with ``T = S0 G_N (K0 + Q)`` — sufficient, and
+    necessary for unstructured Δ. (The paper's eq. (9) writes ``K0 − Q``: a sign typo, see
     :mod:`lmi_gimc.formulation`.)
     """
     T = loop.complementary_sensitivity()
-    WT = T * as_statespace(weight) if weight is not None else T * float(bound)
+    WT = (T * as_statespace(weight) if weight is not None else T) * float(bound)
     peak, w = hinf_norm(WT, return_frequency=True)
     margin = 0.0 if np.isinf(peak) else (np.inf if peak == 0 else 1.0 / peak)
     return RobustStability(float(peak), float(w), float(margin), bool(peak <= 1.0 + 1e-9))

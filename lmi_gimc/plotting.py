@@ -71,7 +71,7 @@ def plot_robust_stability(loops: Mapping[str, GimcLoop], omega, *, weight=None,
         ax.semilogx(omega, _mag_db(loop.complementary_sensitivity(), omega), label=f"|T| {label}",
                     color=_COLORS.get(label))
     if weight is not None:
-        limit = -_mag_db(as_statespace(weight), omega)
+        limit = -_mag_db(as_statespace(weight) * float(bound), omega)
         ax.semilogx(omega, limit, "k--", label="1/|W_Δ| (robust-stability limit)")
     else:
         ax.axhline(-20 * np.log10(bound), color="k", ls="--",

@@ -71,6 +71,33 @@ def test_a_certificate_does_not_pass_for_another_level():
         c.figures["rho_over_gamma2"] >= 1)
 
 
+@pytest.mark.parametrize("method", ["lmi", "youla"])
+@pytest.mark.parametrize("dt", [None, 0.01], ids=["continuous", "discrete"])
+def test_bounded_real_certificate_checks_from_the_plant(method, dt):
+    P = seed_plant(0.1) if dt is None else ct.sample_system(seed_plant(0.1), dt)
+    d = lg.hinfsyn(P, 1, 1, method=method)
+    c = d.certificate.check(P, 1, 1)
+    assert isinstance(d.certificate, lg.BoundedRealCertificate)
+    assert c.ok, c.figures
+    assert d.gamma < c.figures["gamma_riccati"] < c.figures["level"]
+    assert c.figures["residual"] <= lg.synthesis.certificates.RESIDUAL_TOL
+    assert c.figures["level"] >= d.gamma_target * (1 - 1e-12)  # the method's own claim
+
+
+def test_a_bounded_real_certificate_fails_when_forged():
+    P = seed_plant(0.1)
+    d = lg.hinfsyn(P, 1, 1, method="lmi")
+    cert = d.certificate
+    below = type(cert)({**cert, "bounded_real_gamma": 0.9 * d.gamma,
+                        "bounded_real_level": 0.95 * d.gamma})
+    assert not below.check(P, 1, 1).ok  # X does not solve the equation at another level
+    halved = type(cert)({**cert, "bounded_real_X": 0.5 * cert["bounded_real_X"]})
+    assert halved.check(P, 1, 1).figures["residual"] > 1e-8
+    other = seed_plant(1.0)  # another plant: the same K, a different loop
+    assert not cert.check(other, 1, 1).ok
+    assert cert.method_data().keys().isdisjoint(cert.KEYS)
+
+
 def test_unknown_method_is_an_option_error():
     with pytest.raises(lg.OptionError, match="unknown method"):
         lg.hinfsyn(seed_plant(0.1), 1, 1, method="bogus")

@@ -92,3 +92,12 @@ def test_robust_stability_with_weight_uses_weighted_peak(loop):
     assert rs.peak == pytest.approx(hinf_norm(loop.complementary_sensitivity() * ct.ss(Wd)),
                                     rel=1e-12)
     assert rs.holds == (rs.peak <= 1)
+
+
+def test_robust_stability_scales_the_weight_by_the_bound(loop):
+    # W_Δ = bound · weight, the convention of gimc_robust.uncertainty_weight
+    Wd = ct.tf([1.0, 1.0], [0.1, 10.0])
+    one = robust_stability(loop, weight=Wd)
+    two = robust_stability(loop, weight=Wd, bound=2.5)
+    assert two.peak == pytest.approx(2.5 * one.peak, rel=1e-9)
+    assert two.margin == pytest.approx(one.margin / 2.5, rel=1e-9)

@@ -142,6 +142,8 @@ def test_population_invariants(p, designs):
     assert d.gamma_opt - acc <= d.gamma * (1 + SLACK)
     lower = gamma_lower_bound(p.plant, p.nmeas, p.ncon)["bound"]
     assert d.gamma_opt + acc >= lower * (1 - SLACK)
+    check = d.certificate.check(p.plant, p.nmeas, p.ncon)  # bounded-real, from P and K
+    assert check.ok, check.figures
 
 
 @pytest.mark.slycot

@@ -162,3 +162,17 @@ def test_bracket_holds_on_the_campaign_draws_it_once_missed(seed):
     assert d.gamma_opt - d.gamma_opt_accuracy <= upper * (1 + SLACK)
     assert d.gamma_opt + d.gamma_opt_accuracy >= lower * (1 - SLACK)
     assert d.gamma_opt_accuracy <= 1e-2 * d.gamma_opt  # honest, and still informative
+
+
+@pytest.mark.parametrize("seed, upper", [(200305, 0.45562456905501614),
+                                         (200361, 6.208926697806576e-13)])
+def test_biproper_plant_without_w2_gets_a_controller(seed, upper):
+    """Biproper plants with S weighted alone: the central controller inverts the plant at
+    infinite frequency (I + DK·D22 singular), so a small Q of the generator is added.
+    ``upper`` is the exact norm of the Youla design's controller in the campaign."""
+    p = draw_problem(seed)
+    d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati")
+    assert d.verified and d.gamma <= d.gamma_target
+    lower = gamma_lower_bound(p.plant, p.nmeas, p.ncon)["bound"]
+    assert d.gamma_opt - d.gamma_opt_accuracy <= upper * (1 + SLACK)
+    assert d.gamma_opt + d.gamma_opt_accuracy >= lower * (1 - SLACK)

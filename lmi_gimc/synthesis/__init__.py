@@ -22,10 +22,11 @@ from importlib import import_module
 
 from ..errors import OptionError
 from ..outcome import record_warnings
-from .result import Certificate, CertificateCheck, Design, SolveStats, verify_controller
+from .certificates import BoundedRealCertificate, Certificate, CertificateCheck
+from .result import Design, SolveStats, verify_controller
 
 __all__ = ["hinfsyn", "Design", "SolveStats", "Certificate", "CertificateCheck",
-           "verify_controller", "METHODS", "method_function"]
+           "BoundedRealCertificate", "verify_controller", "METHODS", "method_function"]
 
 #: method name -> (module, function)
 METHODS = {

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -19,8 +19,9 @@ from ..systems import (
     poles,
     stability_margin,
 )
+from .certificates import Certificate, bounded_real_certificate
 
-__all__ = ["Design", "SolveStats", "Certificate", "CertificateCheck", "verify_controller"]
+__all__ = ["Design", "SolveStats", "verify_controller"]
 
 
 @dataclass(frozen=True)
@@ -50,43 +51,6 @@ class SolveStats:
                    iterations=None if it is None else int(it),
                    compile_time=num("compile_time"), solve_time=num("solve_time"),
                    verify_time=num("verify_time"))
-
-
-@dataclass(frozen=True)
-class CertificateCheck:
-    """Outcome of :meth:`Certificate.check`: ``ok`` and the figures it was decided on."""
-
-    ok: bool
-    figures: dict[str, float]
-    detail: str = ""
-
-
-class Certificate(Mapping):
-    """The data a method's claim rests on (read like a mapping: ``cert["X"]``), and
-    :meth:`check`, which re-verifies it from the plant alone.
-
-    The base class holds data without a check of its own; each method that can re-verify
-    its claim from its data subclasses it.
-    """
-
-    def __init__(self, data: Mapping[str, Any] | None = None):
-        self._data = dict(data or {})
-
-    def __getitem__(self, key: str) -> Any:
-        return self._data[key]
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._data)
-
-    def __len__(self) -> int:
-        return len(self._data)
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}({sorted(self._data)})"
-
-    def check(self, P, nmeas: int, ncon: int) -> CertificateCheck:
-        """Re-verify the claim from ``P``; the base class has no check to offer."""
-        return CertificateCheck(False, {}, "this method's certificate has no check")
 
 
 @dataclass
@@ -124,8 +88,11 @@ class Design:
     info : dict
         Method-specific figures: solver, status, iterations, timings (``compile_time``,
         ``solve_time``, ``verify_time`` in seconds), conditioning, notes.
-    certificate : dict
-        Method-specific certificate data (e.g. LMI matrices R, S; Riccati X, Y).
+    certificate : Certificate
+        The method's certificate data (e.g. LMI matrices R or sigma; Riccati X, Y) with
+        ``.check(P, nmeas, ncon)``: the Riccati method's re-evaluates its theorem; every
+        other method's is a :class:`~lmi_gimc.synthesis.certificates.BoundedRealCertificate`
+        of the delivered loop at ``max(gamma_target, gamma·(1 + 1e-6))``.
     objective : {"hinf", "h2"}
         What the method minimised. For ``"h2"`` (:func:`lmi_gimc.h2syn`) ``gamma_opt`` is
         NaN and ``gamma_target`` inf (no H∞ claim); ``gamma`` is still the exact H∞ norm.
@@ -188,6 +155,10 @@ class Design:
                 and v.get("nmeas") == nmeas and v.get("ncon") == ncon):
             v = verify_controller(P, K, nmeas, ncon)
         info = dict(info or {})
+        if not isinstance(certificate, Certificate):
+            level = max(float(gamma_target), v["gamma"] * (1.0 + 1e-6))
+            certificate = bounded_real_certificate(K, v["closed_loop"], level, v["gamma"],
+                                                   dict(certificate or {}))
         info["verify_time"] = v["verify_time"]
         info["stability_margin"] = v["stability_margin"]
         info["closed_loop_condition"] = v["condition"]
@@ -205,8 +176,7 @@ class Design:
             peak_frequency=v["peak_frequency"],
             stable=v["stable"],
             info=info,
-            certificate=(certificate if isinstance(certificate, Certificate)
-                         else Certificate(certificate)),
+            certificate=certificate,
             stats=SolveStats.from_info(info),
         )
 

@@ -87,7 +87,8 @@ from ..systems import (
     statespace,
 )
 from .care import CareSolution, Deflation, care_residual, solve_care
-from .result import Certificate, CertificateCheck, Design, verify_controller
+from .certificates import Certificate, CertificateCheck
+from .result import Design, verify_controller
 
 __all__ = [
     "hinfsyn_riccati",
@@ -1239,26 +1240,31 @@ def _deliver(P, nmeas: int, ncon: int, nrm: _Normalized, search: _Search, gamma,
 def _controller(nrm: _Normalized, t: _Test):
     """The central controller on the original plant, ``(K, cond_Z)``.
 
-    For a discrete plant the continuous central controller may have a pole at the
-    bilinear map's ``s = α`` (a pole of the discrete controller at infinity: not causal);
-    a small constant ``Q`` of the generator (``‖Q‖ = 1 % or 10 % of γ``, so still below
-    γ) moves it off.
+    Two central controllers cannot be mapped back: for a discrete plant, one with a pole
+    at the bilinear map's ``s = α`` (a discrete pole at infinity: not causal); for a
+    plant with ``D22 ≠ 0``, one whose ``I + DK·D22`` is singular (it inverts the plant at
+    infinite frequency, as the optimum of a biproper plant without a W2 does). A small
+    constant ``Q`` of the generator (``‖Q‖ = 1 % or 10 % of γ``, so the loop stays
+    below γ) moves it off.
     """
     gen = _generator(nrm, t)
-    try:
-        return _undo(nrm, *gen.controller()), gen.cond_Z
-    except SystemError_:
-        if not nrm.discrete:
-            raise
-    for frac in (1e-2, 1e-1):
-        q = frac * t.gamma * np.eye(nrm.m2, nrm.p2)
+    last: LmiGimcError | None = None
+    for frac in (0.0, 1e-2, -1e-2, 1e-1, -1e-1):
+        q = frac * t.gamma * np.eye(nrm.m2, nrm.p2) if frac else None
         try:
             return _undo(nrm, *gen.controller(q)), gen.cond_Z
-        except SystemError_:
-            continue
-    raise SolverError("the controller of the bilinear equivalent has a pole at s = alpha "
-                      "(not causal in discrete time) for every Q tried",
-                      status="not_causal", hint="use method='lmi'")
+        except SystemError_ as err:
+            if not nrm.discrete:
+                raise
+            last = err
+        except SolverError as err:
+            if err.status != "ill_posed":
+                raise
+            last = err
+    raise SolverError(f"no controller of the generator at gamma={t.gamma:.6g} maps back to "
+                      f"the plant for any Q tried; last: {last}", status="not_causal"
+                      if isinstance(last, SystemError_) else "ill_posed",
+                      hint="use method='lmi'")
 
 
 def _probe(P, nmeas: int, ncon: int, nrm: _Normalized, level: float) -> float:

@@ -192,7 +192,7 @@ class LmiSynthesizer:
         design = Design.from_controller(
             "lmi", P, nmeas, ncon, Kd, gamma_opt=dc.gamma_opt,
             gamma_opt_accuracy=dc.gamma_opt_accuracy, gamma_target=dc.gamma_target,
-            info=info, certificate=dc.certificate)
+            info=info, certificate=dc.certificate.method_data())
         if not design.verified:
             return None
         design.info["fastest_controller_pole"] = design.fastest_controller_pole
