@@ -35,7 +35,7 @@ from conftest import sp_example_2_11_plant, sp_example_3_8_plant
 
 import lmi_gimc as lg
 from lmi_gimc.bilinear import bilinear_to_continuous, bilinear_to_discrete, tustin_alpha
-from lmi_gimc.population import draw_population
+from lmi_gimc.population import draw_population, draw_problem
 from lmi_gimc.synthesis.riccati import gamma_lower_bound
 
 POPULATION = [p for p in draw_population(80, 12) if p.plant.nstates <= 6][:40]
@@ -231,3 +231,21 @@ def test_zero_infimum_not_attained_delivers_a_controller():
     assert d.gamma_opt - d.gamma_opt_accuracy <= 0.0
     assert d.gamma < 1e-3
     assert np.isfinite(d.fastest_controller_pole)
+
+
+#: campaign draws (benchmarks/STRESS.md, b23f7fc) where no controller could be
+#: reconstructed on the scaled plant, with the campaign's smallest verified norm and its
+#: sound lower bound: the controller stage now falls back to the unscaled plant
+RESCUED = {100267: (0.7375189805068365, 0.6765445453040716),
+           200022: (9.509607100249017, 9.492365549035677)}
+
+
+@pytest.mark.parametrize("seed", sorted(RESCUED))
+def test_controller_stage_falls_back_to_the_unscaled_plant(seed):
+    p = draw_problem(seed)
+    d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="lmi")
+    best, lower = RESCUED[seed]
+    assert d.verified and d.gamma <= d.gamma_target * (1 + 1e-6)
+    assert d.gamma_opt - d.gamma_opt_accuracy <= best * (1 + SLACK)
+    assert d.gamma_opt + d.gamma_opt_accuracy >= lower * (1 - SLACK)
+    assert d.info["controller_stage_plant"].startswith("plant as given")

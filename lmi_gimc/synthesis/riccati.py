@@ -275,6 +275,11 @@ class _Normalized:
         return max(float(np.linalg.norm(self.B1, 2)) ** 2, np.finfo(float).tiny)
 
     @cached_property
+    def parrott(self) -> float:
+        """Condition (i)'s bound (:func:`_parrott_d_bound`), computed once."""
+        return _parrott_d_bound(self)
+
+    @cached_property
     def h2(self):
         """``(X2, Y2, F2, L2)`` of :func:`_h2_solutions`, solved once (the H2 controller
         of the γ bracket and the Hankel bound both use them)."""
@@ -574,7 +579,7 @@ def _test(nrm: _Normalized, gamma: float) -> _Test:
     gamma = float(gamma)
     if not (gamma > 0 and math.isfinite(gamma)):
         return _Test(False, "gamma must be positive and finite", gamma, "D11")
-    dbound = _parrott_d_bound(nrm)
+    dbound = nrm.parrott
     if gamma <= dbound:
         return _Test(False, f"condition (i): gamma <= D11 (Parrott) bound {dbound:.6g}",
                      gamma, "D11")

@@ -210,19 +210,21 @@ class LmiSynthesizer:
                          use_cache=self.use_cache, max_passes=self.max_passes,
                          pass_rtol=self.pass_rtol)
         g = gs.result
-        gamma_b = target_level(g, self.gamma, self.backoff)
-        kw = dict(eps=self.eps, solver=self._solver_key, options=gs.options,
-                  use_cache=self.use_cache)
-        cp = controller_problem(
-            P, nmeas, ncon, dp, g, gamma_b, w_split=w_split, discrete=discrete,
-            kappa=self.kappa, reduced_order_tol=self.reduced_order_tol, kw=kw,
-            keep_pattern=(self.solver == "CLARABEL"
-                          and "input_sparse_dropzeros" not in self._user_options))
         stages: list[dict[str, Any]] = [dict(p) for p in g["passes"]]
-        best, hlog = reach_target(cp, stages)
-        reached = delivered_level(cp, best, hlog, explicit_gamma=self.gamma is not None,
-                                  backoff=self.backoff)
+        where = "scaled plant" if self.scale else "plant as given"
+        try:
+            cp, best, hlog, reached = self._controller_stage(P, nmeas, ncon, dp, gs, stages,
+                                                             w_split, discrete)
+        except SolverError as err:
+            if err.status != "reconstruction_failed" or not self.scale:
+                raise
+            # the controller stage on the unscaled plant, γ_opt still from the scaled one
+            dp = design_plant(b0, False, discrete)
+            cp, best, hlog, reached = self._controller_stage(P, nmeas, ncon, dp, gs, stages,
+                                                             w_split, discrete)
+            where = "plant as given (the scaled plant's reconstruction failed)"
         info = self._info(gs, dp, cp, best, hlog, stages, time.perf_counter() - t_start)
+        info["controller_stage_plant"] = where
         certificate: dict[str, Any] = {"scaled_state": dp.scaling.t}
         if cp.route == "rs":
             certificate["sigma"] = best.sigma
@@ -236,6 +238,24 @@ class LmiSynthesizer:
             verification=best.verification)
         design.info["fastest_controller_pole"] = design.fastest_controller_pole
         return design
+
+    def _controller_stage(self, P, nmeas: int, ncon: int, dp: DesignPlant, gs: GammaStage,
+                          stages: list[dict[str, Any]], w_split: bool, discrete: bool):
+        """The controller stage on ``dp``: ``(problem, best level, homotopy log, level
+        delivered)``; raises SolverError ``reconstruction_failed`` when no level verifies."""
+        g = gs.result
+        gamma_b = target_level(g, self.gamma, self.backoff)
+        kw = dict(eps=self.eps, solver=self._solver_key, options=gs.options,
+                  use_cache=self.use_cache)
+        cp = controller_problem(
+            P, nmeas, ncon, dp, g, gamma_b, w_split=w_split, discrete=discrete,
+            kappa=self.kappa, reduced_order_tol=self.reduced_order_tol, kw=kw,
+            keep_pattern=(self.solver == "CLARABEL"
+                          and "input_sparse_dropzeros" not in self._user_options))
+        best, hlog = reach_target(cp, stages)
+        reached = delivered_level(cp, best, hlog, explicit_gamma=self.gamma is not None,
+                                  backoff=self.backoff)
+        return cp, best, hlog, reached
 
     def _info(self, gs: GammaStage, dp: DesignPlant, cp: ControllerProblem, best: Level,
               hlog: list[dict[str, Any]], stages: list[dict[str, Any]],
