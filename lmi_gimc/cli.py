@@ -209,6 +209,9 @@ def _add_analysis_commands(sub) -> None:
     p.add_argument("--workers", type=_count(1), default=None,
                    help="worker processes (local and dask executors; default: all cores)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--figure", default=None, metavar="FILE",
+                   help="also draw the sweep against its one axis into FILE (.png, .pdf, "
+                        ".svg): for a GIMC problem rejection, ‖W_Δ T‖∞ and ‖T_ud‖∞, else γ")
     p.set_defaults(func=cmd_sweep, parser=p)
 
 
@@ -468,6 +471,9 @@ def cmd_sweep(args) -> int:
     if args.form is not None and problem.K0 is None:
         raise UsageError(f"--form applies to GIMC problems; {args.problem} has no [K0]")
     axes = [parse_param_spec(s) for s in args.param] if args.param else None
+    swept = [a.param for a in (axes or problem.sweep)]
+    if args.figure is not None and len(swept) != 1:
+        raise UsageError(f"--figure draws a sweep over one axis; this one has {len(swept)}")
     code = _in_own_process_group(args)
     if code is not None:
         return code
@@ -484,7 +490,28 @@ def cmd_sweep(args) -> int:
     resumed, computed = table.attrs.get("resumed", 0), table.attrs.get("computed", 0)
     where = f" in {args.out}" if args.out else " (no --out: not kept)"
     print(f"{len(table)} rows{where}: {resumed} resumed, {computed} computed now")
+    if args.figure is not None:
+        _sweep_figure(table, swept[0], problem.K0 is not None, args.figure)
     return 0
+
+
+def _sweep_figure(table, param: str, gimc: bool, path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from . import plotting
+
+    fig = (plotting.plot_gimc_sweep(table, param) if gimc
+           else plotting.plot_sweep_1d(table, param))
+    try:
+        fig.savefig(path, dpi=120)
+    except (OSError, ValueError) as err:
+        raise UsageError(f"--figure {path}: cannot write the figure ({err})") from err
+    finally:
+        plt.close(fig)
+    print(f"figure written to {path}")
 
 
 # --------------------------------------------------------------------------------------

@@ -28,6 +28,7 @@ __all__ = [
     "plot_sweep_1d",
     "plot_sweep_2d",
     "plot_tradeoff",
+    "plot_gimc_sweep",
     "plot_basis_convergence",
     "sweep_label",
     "SWEEP_LABELS",
@@ -281,6 +282,9 @@ SWEEP_LABELS = {
     "rejection_max_db": "max. disturbance-rejection improvement [dB]",
     "rejection_dc_db": "disturbance-rejection improvement at ω = 0 [dB]",
     "rejection_1rad_db": "disturbance-rejection improvement at 1 rad/s [dB]",
+    "rejection_100mrad_db": "disturbance-rejection improvement at 0.1 rad/s [dB]",
+    "control_gain": "‖T_ud‖∞, output disturbance to plant input (GIMC) [-]",
+    "control_gain_pi": "‖T_ud‖∞ with K0 alone [-]",
     "rs_margin": "robust-stability margin 1/‖W_Δ T‖∞ (GIMC) [-]",
     "rs_peak": "small-gain peak ‖W_Δ T‖∞ (GIMC) [-]",
     "overshoot_percent": "reference-step overshoot [%]",
@@ -303,6 +307,8 @@ _PARAM_LABELS = {
     "gain": "{w} gain factor ({w}.gain) [-]",
     "zero": "PI zero of {w} ({w}.zero) [rad/s]",
     "bound": "uncertainty bound ‖Δ‖∞ (uncertainty.bound) [-]",
+    "control_bound": "bound on ‖T_ud‖∞ (design.control_bound) [-]",
+    "pole_radius": "radius of Q's pole region (design.pole_radius) [rad/s]",
 }
 
 
@@ -454,6 +460,41 @@ def plot_tradeoff(table, *, x="rs_margin", y="rejection_max_db", by="method", ax
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(title=by, loc="best")
+    return fig
+
+
+def plot_gimc_sweep(table, param: str, *, by="method", logx: bool | None = None):
+    """What a GIMC sweep buys and costs, against one swept parameter: the rejection
+    improvement at 0.1 rad/s and its maximum (top), and the price — the small-gain peak
+    ``‖W_Δ T‖∞`` (robustly stable below 1) and the control gain ``‖T_ud‖∞`` (bottom, log
+    scale; the swept bound itself as a dotted line when ``param`` is
+    ``design.control_bound``). One line per value of ``by``."""
+    import matplotlib.pyplot as plt
+
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(7, 7))
+    for key, grp in table.groupby(by, sort=False):
+        grp = grp.sort_values(param)
+        x = grp[param].to_numpy(dtype=float)
+        top.plot(x, _finite(grp["rejection_100mrad_db"]), "o-", label=f"{key}: at 0.1 rad/s")
+        top.plot(x, _finite(grp["rejection_max_db"]), "s--", label=f"{key}: maximum")
+        bottom.plot(x, _finite(grp["rs_peak"]), "o-", label=f"{key}: ‖W_Δ T‖∞")
+        bottom.plot(x, _finite(grp["control_gain"]), "s--", label=f"{key}: ‖T_ud‖∞")
+    x = table[param].to_numpy(dtype=float)
+    bottom.axhline(1.0, color="k", ls="--", lw=1, label="small-gain limit 1")
+    if param == "design.control_bound":
+        xs = np.unique(x)
+        bottom.plot(xs, xs, "k:", lw=1, label="the bound on ‖T_ud‖∞")
+    if logx if logx is not None else (np.all(x > 0) and x.max() / x.min() > 20):
+        bottom.set_xscale("log")
+    bottom.set_yscale("log")
+    top.set_ylabel("rejection improvement [dB]")
+    bottom.set_ylabel("peak gain [-]")
+    bottom.set_xlabel(sweep_label(param))
+    top.set_title(f"GIMC trade-off against {param}")
+    for ax in (top, bottom):
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
     return fig
 
 

@@ -86,6 +86,8 @@ PARAMETERS: tuple[str, ...] = (
     *(f"{w}.{op}" for w in _WEIGHTS for op in _WEIGHT_OPS),
     *(f"K0.{op}" for op in _K0_OPS),
     "uncertainty.bound",
+    "design.control_bound",
+    "design.pole_radius",
 )
 
 _MAX_DEPTH = 32  # nesting of plain-data tables ([paper], [design])
@@ -309,7 +311,10 @@ class Problem:
             ``K0.zero``
                 for a PI ``K0 = k (s + z)/s`` set ``z``;
             ``uncertainty.bound``
-                set the bound on ``||Δ||∞`` (> 0).
+                set the bound on ``||Δ||∞`` (> 0);
+            ``design.control_bound``, ``design.pole_radius``
+                set that robust-design constraint of ``[design]`` (> 0): the sweep axes
+                of the robustness/effort trade-off.
 
             ``dc_gain``, ``hf_gain`` and ``corner`` apply to SISO weights, and entry by
             entry to diagonal weights.
@@ -1398,7 +1403,8 @@ def _unknown_param(name) -> str:
 
 
 def _param_fields(p: Problem) -> dict[str, Any]:
-    return {"K0": p.K0, "W1": p.W1, "W2": p.W2, "W3": p.W3, "uncertainty": p.uncertainty}
+    return {"K0": p.K0, "W1": p.W1, "W2": p.W2, "W3": p.W3, "uncertainty": p.uncertainty,
+            "design": p.design}
 
 
 def _apply_param(fields: dict[str, Any], name, value, *, key: str, file: str | None,
@@ -1411,6 +1417,11 @@ def _apply_param(fields: dict[str, Any], name, value, *, key: str, file: str | N
         raise fail(_unknown_param(name))
     target, _, op = name.partition(".")
     x = _Parser(file).number(value, key, f"a number for {name}")
+    if target == "design":
+        if not (math.isfinite(x) and x > 0):
+            raise fail(f"{name} must be positive and finite, got {x!r}")
+        fields["design"] = {**fields["design"], op: x}
+        return
     if target == "uncertainty":
         unc = fields["uncertainty"]
         if unc is None:
@@ -1547,6 +1558,10 @@ def _param_value(p: Problem, name, file: str | None) -> float:
     if not isinstance(name, str) or name not in PARAMETERS:
         raise fail(_unknown_param(name))
     target, _, op = name.partition(".")
+    if target == "design":
+        if op not in p.design:
+            raise fail(f"{name}: [design] has no {op} in this problem")
+        return float(p.design[op])
     if target == "uncertainty":
         if p.uncertainty is None:
             raise fail("this problem has no [uncertainty]")

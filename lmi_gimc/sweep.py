@@ -109,9 +109,11 @@ EXECUTORS = ("local", "dask", "serial")
 #: ``Design.fastest_controller_pole``);
 #: GIMC only (NaN otherwise): ``rejection_max_db`` and ``rejection_max_freq`` (largest
 #: disturbance-rejection improvement of the inner loop, dB, and where, rad/s),
-#: ``rejection_dc_db``, ``rejection_1rad_db`` (at 0 and 1 rad/s), ``rs_margin`` (small-gain
-#: robust-stability margin ``1/‖W_Δ T‖∞`` of the GIMC loop; ≥ 1 means robustly stable),
-#: ``rs_peak``, ``rs_holds``, ``rs_margin_pi`` (the same margin with K0 alone), the GIMC
+#: ``rejection_dc_db``, ``rejection_100mrad_db``, ``rejection_1rad_db`` (at 0, 0.1 and
+#: 1 rad/s), ``rs_margin`` (small-gain robust-stability margin ``1/‖W_Δ T‖∞`` of the GIMC
+#: loop; ≥ 1 means robustly stable), ``rs_peak``, ``rs_holds``, ``rs_margin_pi`` (the same
+#: margin with K0 alone), ``control_gain`` and ``control_gain_pi`` (exact ``‖T_ud‖∞``,
+#: output disturbance to plant input, GIMC and K0 alone), the GIMC
 #: time-response metrics of the scenario ``overshoot_percent``, ``settling_time`` (s),
 #: ``iae``, ``disturbance_peak``, ``disturbance_recovery_time`` (s), ``peak_control``;
 #: timings in seconds ``compile_time``, ``solve_time``, ``verify_time`` (from the method),
@@ -121,8 +123,9 @@ RESULT_COLUMNS: tuple[str, ...] = (
     "method", "status", "reason", "warnings", "kind",
     "gamma_claimed", "gamma_opt_accuracy", "gamma_target", "gamma_exact", "stable", "verified",
     "order", "fastest_pole",
-    "rejection_max_db", "rejection_max_freq", "rejection_dc_db", "rejection_1rad_db",
-    "rs_margin", "rs_peak", "rs_holds", "rs_margin_pi",
+    "rejection_max_db", "rejection_max_freq", "rejection_dc_db", "rejection_100mrad_db",
+    "rejection_1rad_db", "rs_margin", "rs_peak", "rs_holds", "rs_margin_pi",
+    "control_gain", "control_gain_pi",
     "overshoot_percent", "settling_time", "iae", "disturbance_peak",
     "disturbance_recovery_time", "peak_control",
     "compile_time", "solve_time", "verify_time", "synthesis_time", "analysis_time",
@@ -370,10 +373,12 @@ def _analysis_columns(result: GimcDesign) -> dict[str, Any]:
     rej = result.rejection_improvement_db
     rs = result.robust_stability
     metrics = simulate(result.loop, result.problem.scenario).metrics  # no PI response column
+    gain = result.control_gain
     return {"rejection_max_db": imp, "rejection_max_freq": w, "rejection_dc_db": rej[0.0],
-            "rejection_1rad_db": rej[1.0], "rs_margin": rs["GIMC"].margin,
-            "rs_peak": rs["GIMC"].peak, "rs_holds": bool(rs["GIMC"].holds),
-            "rs_margin_pi": rs["PI"].margin,
+            "rejection_100mrad_db": rej[0.1], "rejection_1rad_db": rej[1.0],
+            "rs_margin": rs["GIMC"].margin, "rs_peak": rs["GIMC"].peak,
+            "rs_holds": bool(rs["GIMC"].holds), "rs_margin_pi": rs["PI"].margin,
+            "control_gain": gain["GIMC"], "control_gain_pi": gain["PI"],
             **{k: as_float(metrics.get(k)) for k in _TRACKING}}
 
 

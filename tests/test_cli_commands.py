@@ -185,6 +185,29 @@ def test_sweep_with_every_option_resumes(name, executor, tmp_path):
         assert (int(m[1]), int(m[3]), int(m[4])) == (4, 4, 0)
 
 
+@SLOW
+def test_sweep_over_the_control_bound_draws_the_trade_off(tmp_path):
+    out, fig = tmp_path / "cb.csv", tmp_path / "cb.png"
+    proc = cli("sweep", _file("hydraulic_actuator_robust"), "--param",
+               "design.control_bound=3,100", "--method", "youla", "--out", str(out),
+               "--figure", str(fig), "--executor", "serial", "--no-progress")
+    assert_clean(proc, 0)
+    assert fig.stat().st_size > 10_000 and "figure written" in proc.stdout
+    t = lg.sweep.read_results(out).sort_values("design.control_bound")
+    assert list(t["status"]) == ["ok", "ok"]
+    assert (t["rs_peak"] <= 1 + 1e-6).all()  # robustly stable at every bound
+    assert (t["control_gain"] <= t["design.control_bound"] * (1 + 1e-6)).all()
+    low, high = t["rejection_100mrad_db"]
+    assert 0 < low < high  # a looser bound on the control buys rejection
+
+
+def test_sweep_figure_needs_one_axis():
+    proc = cli("sweep", _file("sp_example_2_11_siso"), "--param", "W2.constant=0.3,1",
+               "--param", "W1.scale=1,2", "--figure", "x.png", "--no-progress")
+    assert_clean(proc, 2)
+    assert "--figure draws a sweep over one axis" in proc.stderr
+
+
 def test_sweep_on_a_local_dask_cluster_to_parquet(tmp_path):
     out = tmp_path / "sweep.parquet"
     proc = cli("sweep", _file("sp_example_2_11_siso"), "--param", "W2.constant=0.3,1",

@@ -724,3 +724,15 @@ def test_random_weight_corner_and_gains(spec, target):
     if len(num) == len(den):
         q = p.with_params({"W1.hf_gain": target})
         assert q.param_value("W1.hf_gain") == pytest.approx(target, rel=1e-9)
+
+
+def test_robust_design_constraints_are_named_parameters():
+    p = load_problem(PROBLEMS / "hydraulic_actuator_robust.toml")
+    q = p.with_params({"design.control_bound": 20.0, "design.pole_radius": 500.0})
+    assert q.design["control_bound"] == 20.0 and q.param_value("design.pole_radius") == 500.0
+    assert q.design["robust_stability"] is True  # the rest of [design] is kept
+    with pytest.raises(ProblemError, match="design.control_bound must be positive"):
+        p.with_params({"design.control_bound": -1.0})
+    plain = load_problem(PROBLEMS / "hydraulic_actuator.toml")
+    with pytest.raises(ProblemError, match="has no control_bound"):
+        plain.param_value("design.control_bound")
