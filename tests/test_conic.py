@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from lmi_gimc import InfeasibleError, SolverError
+from lmi_gimc import InfeasibleError, OptionError, SolverError
 from lmi_gimc.synthesis import conic
 
 
@@ -93,3 +93,20 @@ def test_bad_options_name_the_setting():
         conic.run_clarabel(_infeasible_lp(), [{"max_iter": -1}])
     with pytest.raises(SolverError, match="not an installed"):
         conic.check_solver("NO_SUCH_SOLVER")
+
+
+def test_solve_cvxpy_reports_and_maps_statuses():
+    import cvxpy as cp
+
+    x = cp.Variable()
+    ok = cp.Problem(cp.Minimize(x), [cp.bmat([[x, 1], [1, 1]]) >> 0])
+    stats = conic.solve_cvxpy(ok, "CLARABEL", {}, "tiny SDP")
+    assert stats["status"] in conic.SOLVED and stats["attempt"] == 0
+    assert float(x.value) == pytest.approx(1.0, abs=1e-6)
+    assert stats["iterations"] > 0 and stats["total_time"] >= stats["solve_time"] >= 0
+    y = cp.Variable()
+    bad = cp.Problem(cp.Minimize(y), [y >= 1, y <= 0])
+    with pytest.raises(InfeasibleError, match="tiny LP: the LMIs are infeasible"):
+        conic.solve_cvxpy(bad, "CLARABEL", {}, "tiny LP")
+    with pytest.raises(OptionError, match="rejects them"):
+        conic.solve_cvxpy(ok, "CLARABEL", {"no_such_option": 1}, "tiny SDP")

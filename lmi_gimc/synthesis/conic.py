@@ -26,7 +26,10 @@ becomes :class:`~lmi_gimc.errors.InfeasibleError` or
 re-solves with extra options (e.g.
 :func:`clarabel_retries`) until a result is accepted. Solver installation problems
 are :class:`~lmi_gimc.errors.SolverError` naming what is installed
-(:func:`check_solver`).
+(:func:`check_solver`). A method that models its program in cvxpy itself (the
+multiobjective synthesis) solves it through :func:`solve_cvxpy`: the same statuses and
+errors, and retries with Clarabel's chordal decomposition toggled and a larger static
+regularisation.
 
 The cache of compiled SDPs is module-level; :func:`clear_cache` empties it and
 :func:`cached_sdps` lists it. docs/architecture.md describes the layer.
@@ -59,7 +62,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InfeasibleError, SolverError
+from ..errors import InfeasibleError, OptionError, SolverError
 
 __all__ = [
     "DEFAULT_SOLVER",
@@ -82,6 +85,7 @@ __all__ = [
     "retry",
     "clarabel_retries",
     "status_error",
+    "solve_cvxpy",
     "unit_objective",
 ]
 
@@ -530,6 +534,58 @@ def retry(solve: Callable[[dict[str, Any]], dict[str, Any]], options: dict[str, 
         if ok(again):
             return again, extra
     return None, None
+
+
+def _cvxpy_attempts(solver: str, options: dict[str, Any]) -> list[dict[str, Any]]:
+    """The options of the first solve and of its retries after a solver failure.
+
+    Clarabel's chordal decomposition splits an LMI with zero blocks into smaller cones; on
+    some of these programs it is what fails, on others what succeeds, so a failed solve is
+    repeated with it toggled, then with a 100× and a 10⁴× larger static regularisation
+    of the KKT system (which rescues factorisations of badly scaled data; the solution's
+    own LMI residual is checked afterwards).
+    """
+    if solver != "CLARABEL":
+        return [options]
+    chordal = bool(options.get("chordal_decomposition_enable", True))
+    return [options, {**options, "chordal_decomposition_enable": not chordal},
+            {**options, "static_regularization_constant": 1e-6},
+            {**options, "static_regularization_constant": 1e-4}]
+
+
+def solve_cvxpy(problem, solver: str, options: dict[str, Any], what: str) -> dict[str, Any]:
+    """Solve a cvxpy problem built by a method (with the retries of :func:`_cvxpy_attempts`);
+    the solver's figures: ``status``, ``solver``, ``attempt``, ``total_time``,
+    ``solve_time``, ``iterations``.
+
+    Raises InfeasibleError (infeasible at the last attempt), OptionError (options the
+    solver rejects) or SolverError.
+    """
+    import cvxpy as cp
+
+    t0 = time.perf_counter()
+    failures = []
+    for k, opts in enumerate(_cvxpy_attempts(solver, options)):
+        try:
+            problem.solve(solver=solver, **opts)
+        except cp.error.SolverError as err:
+            failures.append(str(err))
+            continue
+        except (TypeError, ValueError) as err:
+            raise OptionError(f"solver_options: {solver} rejects them: {err}") from err
+        if problem.status in SOLVED:
+            st = problem.solver_stats
+            return {"status": problem.status, "solver": solver, "attempt": k,
+                    "total_time": time.perf_counter() - t0, "solve_time": st.solve_time,
+                    "iterations": st.num_iters}
+        failures.append(problem.status)
+    details = {"failures": failures, "total_time": time.perf_counter() - t0}
+    if failures[-1] in INFEASIBLE:
+        raise InfeasibleError(f"{what}: the LMIs are infeasible", status=failures[-1],
+                              details=details)
+    raise SolverError(f"{what}: {solver} did not return a solution ({failures[-1]})",
+                      status="solver_error", details=details,
+                      hint="solver_options (e.g. max_iter), a larger backoff, or solver='SCS'")
 
 
 def unit_objective(nvar: int) -> np.ndarray:

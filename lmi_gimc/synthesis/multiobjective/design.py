@@ -20,6 +20,7 @@ from ...systems import (
     stability_margin,
     statespace,
 )
+from ..conic import sdp_solvers
 from ..result import Design, verify_controller
 from . import passes, program, youla_route
 from .recovery import (
@@ -78,7 +79,7 @@ def _options(method, backoff, solver, region) -> str:
         raise OptionError(f"region: expected lmi_gimc.Region(...) or None, got "
                           f"{type(region).__name__}")
     name = str(solver).upper()
-    available = program.sdp_solvers()
+    available = sdp_solvers()
     if name not in available:
         raise OptionError(f"solver: {solver!r} is not an installed cvxpy SDP solver; "
                           f"installed: {available}")

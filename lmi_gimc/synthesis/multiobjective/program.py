@@ -12,22 +12,19 @@ division the controller recovery makes (:mod:`.recovery`).
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import cvxpy as cp
 import numpy as np
 
-from ...errors import InfeasibleError, OptionError, SolverError
+from ...errors import SolverError
 from ...systems import PlantBlocks
+from ..conic import solve_cvxpy
 from . import sgc
 from .specs import H2, ChannelBlocks
 
-__all__ = ["StageResult", "build_lmis", "solve_optimum", "solve_controller", "sdp_solvers",
-           "solve_problem"]
-
-_SOLVED = ("optimal", "optimal_inaccurate")
+__all__ = ["StageResult", "build_lmis", "solve_optimum", "solve_controller"]
 
 
 @dataclass(frozen=True)
@@ -44,19 +41,6 @@ class StageResult:
     kappa: float | None
     stats: dict[str, Any] = field(default_factory=dict)
     definite: bool = True
-
-
-def sdp_solvers() -> list[str]:
-    """Installed cvxpy solvers that accept semidefinite constraints."""
-    from cvxpy.reductions.solvers.defines import SOLVER_MAP_CONIC
-
-    out = []
-    for name in cp.installed_solvers():
-        cls = SOLVER_MAP_CONIC.get(name)
-        names = {c.__name__ for c in getattr(cls, "SUPPORTED_CONSTRAINTS", [])}
-        if names & {"PSD", "SvecPSD"}:
-            out.append(name)
-    return out
 
 
 def make_variables(form: str, b: PlantBlocks):
@@ -94,53 +78,6 @@ def build_lmis(v, b: PlantBlocks, channels: list[ChannelBlocks],
     return lmis, extra
 
 
-def _attempts(solver: str, options: dict[str, Any]) -> list[dict[str, Any]]:
-    """The options of the first solve and of its retries after a solver failure.
-
-    Clarabel's chordal decomposition splits an LMI with zero blocks into smaller cones; on
-    some of these programs it is what fails, on others what succeeds, so a failed solve is
-    repeated with it toggled, then with a 100× and a 10⁴× larger static regularisation
-    of the KKT system (which rescues factorisations of badly scaled data; the solution's
-    own LMI residual is checked afterwards).
-    """
-    if solver != "CLARABEL":
-        return [options]
-    chordal = bool(options.get("chordal_decomposition_enable", True))
-    return [options, {**options, "chordal_decomposition_enable": not chordal},
-            {**options, "static_regularization_constant": 1e-6},
-            {**options, "static_regularization_constant": 1e-4}]
-
-
-def solve_problem(problem: cp.Problem, solver: str, options: dict[str, Any], what: str) -> dict:
-    """Solve (with the retries of :func:`_attempts`); the solver's figures.
-
-    Raises InfeasibleError (infeasible at the last attempt) or SolverError.
-    """
-    t0 = time.perf_counter()
-    failures = []
-    for k, opts in enumerate(_attempts(solver, options)):
-        try:
-            problem.solve(solver=solver, **opts)
-        except cp.error.SolverError as err:
-            failures.append(str(err))
-            continue
-        except (TypeError, ValueError) as err:
-            raise OptionError(f"solver_options: {solver} rejects them: {err}") from err
-        if problem.status in _SOLVED:
-            st = problem.solver_stats
-            return {"status": problem.status, "solver": solver, "attempt": k,
-                    "total_time": time.perf_counter() - t0, "solve_time": st.solve_time,
-                    "iterations": st.num_iters}
-        failures.append(problem.status)
-    details = {"failures": failures, "total_time": time.perf_counter() - t0}
-    if failures[-1] in ("infeasible", "infeasible_inaccurate"):
-        raise InfeasibleError(f"{what}: the LMIs are infeasible", status=failures[-1],
-                              details=details)
-    raise SolverError(f"{what}: {solver} did not return a solution ({failures[-1]})",
-                      status="solver_error", details=details,
-                      hint="solver_options (e.g. max_iter), a larger backoff, or solver='SCS'")
-
-
 def _residual(lmis: list[sgc.Lmi]) -> float:
     worst = 0.0
     for lmi in lmis:
@@ -171,7 +108,7 @@ def solve_optimum(form: str, b: PlantBlocks, channels: list[ChannelBlocks],
     t = cp.Variable()
     lmis, extra = build_lmis(v, b, channels, [t] + list(constraint_levels), parts)
     problem = cp.Problem(cp.Minimize(t), [lmi.constraint() for lmi in lmis] + extra)
-    stats = solve_problem(problem, solver, options, "multiobjective optimum")
+    stats = solve_cvxpy(problem, solver, options, "multiobjective optimum")
     return StageResult(float(t.value), v.values(), _residual(lmis), None, stats,
                        _definite(lmis))
 
@@ -199,7 +136,7 @@ def solve_controller(form: str, b: PlantBlocks, channels: list[ChannelBlocks], l
         goal = cp.Maximize(kappa)
     problem = cp.Problem(goal, cons)
     opts = {k: val for k, val in options.items() if k != "accept_unknown"}
-    stats = solve_problem(problem, solver, opts, "multiobjective controller")
+    stats = solve_cvxpy(problem, solver, opts, "multiobjective controller")
     residual = _residual(lmis)
     if residual > 1e-6:
         raise SolverError(f"multiobjective controller: the solution violates its LMIs by "

@@ -29,8 +29,8 @@ import numpy as np
 from ...bases import Basis
 from ...errors import OptionError
 from ...systems import PlantBlocks, is_stable, ss_matrices, statespace
+from ..conic import solve_cvxpy
 from ..youla import minimal_realization
-from . import program
 from .specs import H2, ChannelBlocks
 
 __all__ = ["ChannelRealization", "check_plant", "channel_realization", "solve_youla",
@@ -168,7 +168,7 @@ def solve_youla(b: PlantBlocks, chans: list[ChannelBlocks], bounds: list, basis:
     for r, level in zip(reals, [gamma] + list(bounds), strict=True):
         cons += _bounded_real(r, theta, level)
     problem = cp.Problem(cp.Minimize(gamma), cons)
-    stats = program.solve_problem(problem, solver, options, "multiobjective (youla)")
+    stats = solve_cvxpy(problem, solver, options, "multiobjective (youla)")
     return YoulaSolution(np.asarray(theta.value, dtype=float), float(gamma.value), stats,
                          tuple(r.A.shape[0] for r in reals),
                          tuple(r.error_bound for r in reals))
