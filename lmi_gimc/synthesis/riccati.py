@@ -794,11 +794,12 @@ def _gamma_search(nrm: _Normalized, gtol: float, max_iter: int) -> _Search:
 
 
 def _certify(nrm: _Normalized, search: _Search, gtol: float, reach: float,
-             skip: float = 0.0) -> _Search:
+             skip: float = 0.0, pass_floor: float = 0.0) -> _Search:
     """Widen the bracket to outcomes beyond rounding: tests at ``γ_opt(1 ∓ δ)``, δ growing
     tenfold from ``10·gtol`` up to ``reach``, until a sure failure below and a sure pass
     (or a verified norm, already in ``search.upper``) above; tests are made only where
-    the search's own ends are uncertain. Below, δ starts at ``skip``, if larger."""
+    the search's own ends are uncertain. Below, δ starts at ``skip``, if larger; a pass
+    below ``pass_floor`` is not taken as an upper bound."""
     g0, lower, upper, extra = search.gamma_opt, search.lower, search.upper, 0
     for sign in (-1.0, 1.0):
         delta = max(10.0 * gtol, skip if sign < 0 else 0.0)
@@ -807,7 +808,7 @@ def _certify(nrm: _Normalized, search: _Search, gtol: float, reach: float,
             extra += 1
             if t.certain and not t.ok:
                 lower = max(lower, t.gamma)
-            elif t.certain and t.ok:
+            elif t.certain and t.ok and t.gamma >= pass_floor:
                 upper = min(upper, t.gamma)
             delta *= 10.0
     return replace(search, lower=lower, upper=upper, iterations=search.iterations + extra)
@@ -1289,10 +1290,18 @@ def _bracket(P, nmeas: int, ncon: int, nrm: _Normalized, search: _Search,
     """The search's bracket made sound: a controller verified just above γ_opt bounds
     the optimum above; one verified below a failure shows the test's data off by more
     than its margins (rounding in the bilinear map, balancing, normalisation), and the
-    lower end then moves below it by twice that offset."""
-    probe = _probe(P, nmeas, ncon, nrm, search.gamma_opt * (1.0 + PROBE_STEP))
+    lower end then moves below it by twice that offset. When the probe's controller
+    misses its own level by a relative δ, passes of the test within δ above γ_opt are
+    not taken as upper bounds."""
+    level = search.gamma_opt * (1.0 + PROBE_STEP)
+    probe = _probe(P, nmeas, ncon, nrm, level)
     verified = min(delivered_norm, probe)
-    search = _certify(nrm, replace(search, upper=min(search.upper, verified)), gtol, 0.1)
+    # the probe's miss of its own level is the scale of rounding in the test: passes
+    # closer than that above γ_opt are no evidence of feasibility
+    miss = max(probe / level - 1.0, 0.0) if math.isfinite(probe) else 0.0
+    pass_floor = search.gamma_opt * (1.0 + miss)
+    upper = min(search.upper if search.upper >= pass_floor else math.inf, verified)
+    search = _certify(nrm, replace(search, upper=upper), gtol, 0.1, pass_floor=pass_floor)
     if verified < search.lower * (1.0 - 1e-9):
         skip = 2.0 * (search.gamma_opt - verified) / verified
         floor = max(_parrott_d_bound(nrm), _frequency_parrott_bound(nrm.blocks())[0])
@@ -1300,7 +1309,7 @@ def _bracket(P, nmeas: int, ncon: int, nrm: _Normalized, search: _Search,
                 f"Riccati test at {search.lower:.6g}: the lower end of the stated accuracy "
                 f"is a failure {skip:.2g} (relative) further below, or a sound bound")
         search = replace(search, gamma_opt=verified, lower=min(floor, verified), note=note)
-        search = _certify(nrm, search, gtol, 0.1, skip)
+        search = _certify(nrm, search, gtol, 0.1, skip, pass_floor)
     return search
 
 
