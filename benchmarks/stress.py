@@ -286,12 +286,18 @@ def _method_table(methods, problems) -> list[str]:
     return lines
 
 
-def _pair_errors(problems, a: str, b: str) -> list[float]:
+def _pair_errors(problems, a: str, b: str, *, trusted_b: bool = False) -> list[float]:
+    """|γ_a − γ_b|/γ_b; ``trusted_b``: only where b's own controller verifies at its γ
+    (stable, exact norm ≤ γ_b(1 + 1e-6)) and b's γ is not wrong."""
     out = []
     for pr in problems:
         ra, rb = pr["results"].get(a), pr["results"].get(b)
-        if _ok(ra) and _ok(rb) and rb["gamma_opt"] > 0:
-            out.append(abs(ra["gamma_opt"] - rb["gamma_opt"]) / rb["gamma_opt"])
+        if not (_ok(ra) and _ok(rb) and rb["gamma_opt"] > 0):
+            continue
+        if trusted_b and not (rb.get("stable") and rb["gamma"] <= rb["gamma_opt"] * (1 + 1e-6)
+                              and not pr["verdicts"][b]["wrong"]):
+            continue
+        out.append(abs(ra["gamma_opt"] - rb["gamma_opt"]) / rb["gamma_opt"])
     return out
 
 
@@ -409,6 +415,10 @@ def write_report(args, problems, methods, elapsed: float) -> str:
         if a in methods and b in methods:
             e = _pair_errors(problems, a, b)
             lines.append(f"| {a} vs {b} | {len(e)} | {_quantiles(e)} |")
+    if "riccati" in methods and "slycot" in methods:
+        e = _pair_errors(problems, "riccati", "slycot", trusted_b=True)
+        lines.append(f"| riccati vs slycot where SB10AD's controller verifies at its γ and "
+                     f"its γ is not wrong | {len(e)} | {_quantiles(e)} |")
     err = [pr["verdicts"]["lmi"]["error_rel"] for pr in regular
            if "lmi" in pr["verdicts"] and pr["verdicts"]["lmi"]["error_rel"] is not None]
     if err:
