@@ -249,3 +249,14 @@ def test_controller_stage_falls_back_to_the_unscaled_plant(seed):
     assert d.gamma_opt - d.gamma_opt_accuracy <= best * (1 + SLACK)
     assert d.gamma_opt + d.gamma_opt_accuracy >= lower * (1 - SLACK)
     assert d.info["controller_stage_plant"].startswith("plant as given")
+
+
+def test_gamma_stage_falls_back_to_the_unscaled_plant():
+    """Campaign draw 100319: Clarabel ends the balanced plant's γ_opt pass in
+    NumericalError; the design on the plant as given agrees with the Riccati optimum."""
+    p = draw_problem(100319)
+    d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="lmi")
+    assert d.verified and d.info["gamma_stage_plant"].startswith("plant as given")
+    ric = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati")
+    assert abs(d.gamma_opt - ric.gamma_opt) <= d.gamma_opt_accuracy + ric.gamma_opt_accuracy
+    assert d.gamma_opt_accuracy <= 1e-3 * d.gamma_opt

@@ -167,10 +167,18 @@ class LmiSynthesizer:
                 return design
         try:
             return self._solve_direct(P, b0, nmeas, ncon, discrete)
+        except InfeasibleError:
+            raise
         except SolverError as err:
-            if err.status != "reconstruction_failed" or not err.details.get("w_split"):
+            if err.status == "reconstruction_failed" and err.details.get("w_split"):
+                return self._solve_direct(P, b0, nmeas, ncon, discrete, w_split=False)
+            if err.status == "reconstruction_failed" or not self.scale:
                 raise
-            return self._solve_direct(P, b0, nmeas, ncon, discrete, w_split=False)
+            # the γ_opt passes failed on the balanced plant: the whole design unbalanced
+            design = self._solve_direct(P, b0, nmeas, ncon, discrete, scale=False)
+            design.info["gamma_stage_plant"] = (f"plant as given (on the balanced plant: "
+                                                f"{str(err).splitlines()[0][:160]})")
+            return design
 
     def _solve_bilinear(self, P, nmeas: int, ncon: int) -> Design | None:
         """A discrete ``P`` through its Tustin continuous equivalent (:mod:`lmi_gimc.bilinear`,
@@ -199,24 +207,26 @@ class LmiSynthesizer:
         return design
 
     def _solve_direct(self, P, b0: PlantBlocks, nmeas: int, ncon: int, discrete: bool,
-                      w_split: bool = True) -> Design:
+                      w_split: bool = True, scale: bool | None = None) -> Design:
         """The LMI design on ``P`` itself (continuous or discrete LMIs), stage by stage;
         ``w_split``: the controller stage of the elimination route scales z and w by
-        1/√γ_opt each (else z by 1/γ_opt)."""
+        1/√γ_opt each (else z by 1/γ_opt); ``scale``: balance the plant (default: the
+        synthesizer's setting)."""
         t_start = time.perf_counter()
-        dp = design_plant(b0, self.scale, discrete)
+        scale = self.scale if scale is None else scale
+        dp = design_plant(b0, scale, discrete)
         gs = gamma_stage(dp.b, dp.structure, discrete, solver=self.solver,
                          solver_key=self._solver_key, options=self.solver_options,
                          use_cache=self.use_cache, max_passes=self.max_passes,
                          pass_rtol=self.pass_rtol)
         g = gs.result
         stages: list[dict[str, Any]] = [dict(p) for p in g["passes"]]
-        where = "scaled plant" if self.scale else "plant as given"
+        where = "scaled plant" if scale else "plant as given"
         try:
             cp, best, hlog, reached = self._controller_stage(P, nmeas, ncon, dp, gs, stages,
                                                              w_split, discrete)
         except SolverError as err:
-            if err.status != "reconstruction_failed" or not self.scale:
+            if err.status != "reconstruction_failed" or not scale:
                 raise
             # the controller stage on the unscaled plant, γ_opt still from the scaled one
             dp = design_plant(b0, False, discrete)
