@@ -64,9 +64,13 @@ def _has_slycot() -> bool:
     return True
 
 
+#: slycot importable (python-control's hinfsyn, minreal and MIMO conversions need it)
+HAS_SLYCOT = _has_slycot()
+
+
 def pytest_collection_modifyitems(config, items):
     """Tests marked ``slycot`` (references from SB10AD/SB10DD/SB10HD) skip without it."""
-    if _has_slycot():
+    if HAS_SLYCOT:
         return
     skip = pytest.mark.skip(reason="slycot is not installed (pip install slycot)")
     for item in items:

@@ -23,7 +23,7 @@ import control as ct
 import numpy as np
 import pytest
 import scipy.linalg as sla
-from conftest import W1, W3, seed_mixsens, seed_plant
+from conftest import HAS_SLYCOT, W1, W3, seed_mixsens, seed_plant
 
 from lmi_gimc import (
     AssumptionError,
@@ -170,11 +170,14 @@ def _check_design(d, backoff: float = 0.01) -> None:
     # 1e5 rad/s its A matrix has condition 4e12, so σ̄ evaluated on it carries relative
     # errors of 1e-4 at low frequency (measured 3e-5 above the norm at 1.6e-3 rad/s, while
     # the minimal realisation is 8e-6 below it). 1e-6 relative: the verification tolerance.
-    cl = ct.minreal(d.closed_loop, tol=1e-9, verbose=False)
-    omega = np.logspace(-4, 6, 2000)
-    if not (d.closed_loop.dt is None or d.closed_loop.dt == 0):
-        omega = np.logspace(-4, math.log10(math.pi / d.closed_loop.dt), 2000)
-    assert np.max(_sigma_max_grid(cl, omega)) <= d.gamma_target * (1 + VERIFY_RTOL)
+    # (python-control's minreal is slycot's TB01PD staircase: without slycot this grid
+    # cross-check is left out; the exact norm above is checked either way)
+    if HAS_SLYCOT:
+        cl = ct.minreal(d.closed_loop, tol=1e-9, verbose=False)
+        omega = np.logspace(-4, 6, 2000)
+        if not (d.closed_loop.dt is None or d.closed_loop.dt == 0):
+            omega = np.logspace(-4, math.log10(math.pi / d.closed_loop.dt), 2000)
+        assert np.max(_sigma_max_grid(cl, omega)) <= d.gamma_target * (1 + VERIFY_RTOL)
     for key in ("solver", "status", "iterations", "compile_time", "solve_time", "verify_time",
                 "controller_order", "fastest_controller_pole", "gamma_passes"):
         assert key in d.info
@@ -183,6 +186,7 @@ def _check_design(d, backoff: float = 0.01) -> None:
 # ------------------------------------------------------------------------------------------
 # the singular seed problem (W2 empty, D12 = 0)
 # ------------------------------------------------------------------------------------------
+@pytest.mark.slycot
 def test_singular_seed_infimum():
     """γ_opt of the singular seed problem equals an independent regular formulation.
 
@@ -270,6 +274,7 @@ def test_singular_seed_regularisation_limit():
 # ------------------------------------------------------------------------------------------
 # regular problems against slycot and the Riccati bisection
 # ------------------------------------------------------------------------------------------
+@pytest.mark.slycot
 @pytest.mark.parametrize("name, P", [
     ("seed W2=0.1", seed_plant(0.1)),
     ("seed W2=0.01", seed_plant(0.01)),

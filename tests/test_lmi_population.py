@@ -240,6 +240,7 @@ RESCUED = {100267: (0.7375189805068365, 0.6765445453040716),
            200022: (9.509607100249017, 9.492365549035677)}
 
 
+@pytest.mark.slycot  # the draws' MIMO weights are realised by python-control (slycot's TD04AD)
 @pytest.mark.parametrize("seed", sorted(RESCUED))
 def test_controller_stage_falls_back_to_the_unscaled_plant(seed):
     p = draw_problem(seed)

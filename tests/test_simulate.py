@@ -53,6 +53,7 @@ def test_gimc_nominal_tracking_equals_pi(pi):
     assert np.max(np.abs(a.y - b.y)) < 1e-9
 
 
+@pytest.mark.slycot  # G_N(1 + Δ) is realised by python-control (slycot's TD04AD when present)
 def test_sampled_plants_respect_bound():
     plants = sample_perturbed_plants(G_N, 9, bound=0.5, seed=1)
     assert {p.kind for p in plants} == {"gain", "lag", "poles"}

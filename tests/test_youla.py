@@ -153,6 +153,7 @@ def _sweep(P, orders, pole):
             for N in orders]
 
 
+@pytest.mark.slycot
 def test_regular_seed_tends_to_the_optimum_from_above(regular_reference):
     designs = _sweep(seed_plant(0.1), (2, 4, 8, 16), 50.0)
     gammas = [d.gamma for d in designs]
@@ -172,6 +173,7 @@ def test_regular_seed_tends_to_the_optimum_from_above(regular_reference):
     assert gammas[-1] <= 1.002 * regular_reference  # ... order 16 within 0.2 %
 
 
+@pytest.mark.slycot
 def test_singular_seed_decreases_towards_the_infimum(regularised_reference):
     designs = _sweep(seed_plant(None), (4, 8, 16, 30), 50.0)
     gammas = [d.gamma for d in designs]
@@ -310,27 +312,28 @@ def test_dc_gain_and_integral_action(base_design):
 def test_step_envelope_on_the_inner_disturbance_response(base_design):
     # nominal inner response 1 − G_N Q = 1 + G_N R (Q = −R for the GIMC plant)
     channel = Channel(T0=1.0, T1=G_N, T2=1.0)
-    one = ct.tf([1.0], [1.0])
-    y0 = _step(one + G_N * base_design.certificate["R"])
+    one, G = lg.systems.as_statespace(1.0), lg.systems.as_statespace(G_N)
+    y0 = _step(one + G * base_design.certificate["R"])
     upper = np.where(T > 1.0, 0.05, 1.0)
     lower = np.full_like(T, -0.05)
     assert y0.min() < -0.1  # the unconstrained design undershoots past the envelope
     env = StepEnvelope(T, lower=lower, upper=upper, channel=channel, name="inner-envelope")
     d = hinfsyn_youla(seed_plant(0.1), 1, 1, basis=Laguerre(50, 12), specs=[env])
-    y = _step(one + G_N * d.certificate["R"])
+    y = _step(one + G * d.certificate["R"])
     assert np.all(y <= upper + 1e-6) and np.all(y >= lower - 1e-6)  # 1e-6: solver tol
 
 
 def test_overshoot_settling_envelope_with_integral_action(base_design):
     # the inner complementary map G_N Q = −G_N R tracks a step to 1 with integral action
     channel = Channel(T0=0.0, T1=-G_N, T2=1.0)
-    y0 = _step(-G_N * base_design.certificate["R"])
+    G = lg.systems.as_statespace(G_N)
+    y0 = _step(-G * base_design.certificate["R"])
     assert y0.max() > 1.1  # unconstrained overshoot > 10 %
     env = StepEnvelope.overshoot_settling(T, final=1.0, overshoot=0.05, settling_time=2.0,
                                           band=0.02, channel=channel)
     d = hinfsyn_youla(seed_plant(0.1), 1, 1, basis=Laguerre(50, 12),
                       specs=[env, IntegralAction(G_N)])
-    y = _step(-G_N * d.certificate["R"])
+    y = _step(-G * d.certificate["R"])
     assert y.max() <= 1.05 + 1e-6
     assert np.all(np.abs(y[T >= 2.0] - 1.0) <= 0.02 + 1e-6)
 
@@ -391,10 +394,10 @@ def test_bad_spec_arguments():
 # ---------------------------------------------------------------------------------------
 # MIMO and discrete time
 # ---------------------------------------------------------------------------------------
+@pytest.mark.slycot
 def test_mimo_stable_plant_with_lmi_constraints():
-    G = ct.ss(ct.tf([[[1.0], [0.5]], [[0.3], [2.0]]],
-                    [[[1.0, 1.0], [1.0, 2.0]], [[1.0, 3.0], [1.0, 1.0]]]))
-    G = ct.minreal(G, verbose=False)
+    G = lg.systems.tf_to_statespace(ct.tf([[[1.0], [0.5]], [[0.3], [2.0]]],
+                                          [[[1.0, 1.0], [1.0, 2.0]], [[1.0, 3.0], [1.0, 1.0]]]))
     P = lg.mixed_sensitivity_plant(G, ct.tf([0.5, 5.0], [1.0, 0.05]), ct.tf([0.1], [1.0]),
                                    ct.tf([1.0, 2.0], [0.01, 20.0]))
     d = hinfsyn_youla(P, 2, 2, basis=Laguerre(3.0, 4), grid=np.logspace(-2, 3, 120))
@@ -479,9 +482,9 @@ def test_direct_and_cvxpy_interfaces_agree(case):
                   specs=[IntegralAction(G_N), PeakControl(bound=5.0, t=np.linspace(0, 1, 21)),
                          HighFrequencyGain(bound=5.0, omega_min=1e2)])
     else:
-        G = ct.minreal(ct.ss(ct.tf([[[1.0], [0.5]], [[0.3], [2.0]]],
-                                   [[[1.0, 1.0], [1.0, 2.0]], [[1.0, 3.0], [1.0, 1.0]]])),
-                       verbose=False)
+        G = lg.systems.tf_to_statespace(ct.tf([[[1.0], [0.5]], [[0.3], [2.0]]],
+                                              [[[1.0, 1.0], [1.0, 2.0]], [[1.0, 3.0],
+                                                                          [1.0, 1.0]]]))
         P = lg.mixed_sensitivity_plant(G, ct.tf([0.5, 5.0], [1.0, 0.05]), ct.tf([0.1], [1.0]),
                                        ct.tf([1.0, 2.0], [0.01, 20.0]))
         nm = nc = 2
