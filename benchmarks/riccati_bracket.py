@@ -25,7 +25,7 @@ import lmi_gimc as lg
 from lmi_gimc.population import draw_problem
 
 HERE = Path(__file__).parent
-DEFAULT = sorted((HERE / "data").glob("stress_*.jsonl.gz"))
+DEFAULT = sorted((HERE / "data").glob("stress_b23f7fc_*.jsonl.gz"))
 NORM_RTOL = 1e-9  # ten times stricter than benchmarks/stress.py (1e-8)
 
 
