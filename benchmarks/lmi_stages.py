@@ -1,0 +1,66 @@
+"""Where the LMI design's time goes, stage by stage, on the scaling plants of run.py.
+
+For each n: the γ_opt passes (count, Clarabel statuses, iterations, solve time, and the time
+spent in passes after the first that moved γ_opt by less than 1e-5 relative), the controller
+stage (the rest of the synthesis time), the verification, and the Riccati design's time and
+γ_opt beside it.
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/lmi_stages.py 12 16 24 32
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from run import build_problem  # noqa: E402
+
+import lmi_gimc as lg  # noqa: E402
+
+
+def _passes(info) -> tuple[int, str, int, float, float]:
+    """(count, statuses, iterations, solve time, time of passes that moved γ < 1e-5)."""
+    passes = info["gamma_passes"]
+    statuses = Counter(p.get("solver_solver_status", p["status"]) for p in passes)
+    its = sum(int(p.get("solver_iterations") or 0) for p in passes)
+    solve = sum(float(p.get("solve_time") or 0.0) for p in passes)
+    idle = 0.0
+    for prev, p in zip(passes, passes[1:], strict=False):
+        if abs(p["gamma"] - prev["gamma"]) <= 1e-5 * abs(prev["gamma"]):
+            idle += float(p.get("solve_time") or 0.0)
+    text = ", ".join(f"{k} {v}" for k, v in statuses.most_common())
+    return len(passes), text, its, solve, idle
+
+
+def stage_row(n: int, seed: int) -> str:
+    P, ny, nu, _ = build_problem({"random": n, "seed": seed})
+    t0 = time.perf_counter()
+    d = lg.hinfsyn(P, ny, nu, method="lmi")
+    t_lmi = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    r = lg.hinfsyn(P, ny, nu, method="riccati")
+    t_ric = time.perf_counter() - t0
+    count, statuses, its, solve, idle = _passes(d.info)
+    controller = d.info["synthesis_time"] - solve
+    gap = abs(d.gamma_opt - r.gamma_opt) / r.gamma_opt
+    return (f"| {n} | {t_lmi:.2f} | {count} ({statuses}) | {its} | {solve:.2f} | {idle:.2f} | "
+            f"{controller:.2f} | {d.info['verify_time']:.3f} | {t_ric:.3f} | {gap:.1e} |")
+
+
+def main(argv) -> int:
+    sizes = [int(a) for a in argv] or [12, 16, 24]
+    print("| n | LMI total (s) | γ_opt passes (Clarabel status) | iterations | passes' solve "
+          "(s) | of which passes moving γ < 1e-5 (s) | controller stage (s) | verify (s) | "
+          "Riccati (s) | |γ_LMI − γ_Ric|/γ_Ric |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for n in sizes:
+        print(stage_row(n, seed=n), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
