@@ -496,9 +496,6 @@ def cmd_sweep(args) -> int:
 
 
 def _sweep_figure(table, param: str, gimc: bool, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from . import plotting

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from ..systems import as_statespace, is_continuous, is_stable, lft, ss_matrices
+from ..systems import as_statespace, is_continuous, is_stable, lft, ss_matrices, statespace
 
 __all__ = ["Certificate", "CertificateCheck", "BoundedRealCertificate",
            "bounded_real_certificate", "RESIDUAL_TOL"]
@@ -95,13 +95,6 @@ def _terms(A, B, C, D, X, gamma: float, continuous: bool):
     return float(nrm(base + N @ F)) / max(scale, 1e-300), r_min, F
 
 
-def _stable(A: np.ndarray, continuous: bool) -> bool:
-    if A.size == 0:
-        return True
-    lam = np.linalg.eigvals(A)
-    return bool(np.all(lam.real < 0) if continuous else np.all(np.abs(lam) < 1))
-
-
 class BoundedRealCertificate(Certificate):
     """The Riccati solution ``"bounded_real_X"`` at ``"bounded_real_gamma"`` (γ_r), the
     level it proves (``"bounded_real_level"``) and the controller (``"bounded_real_K"``),
@@ -132,7 +125,8 @@ class BoundedRealCertificate(Certificate):
                    "R_min_eig": r_min,
                    "min_eig_X": float(ev[0]) / max(float(np.abs(ev).max()), 1e-300),
                    "stable": float(is_stable(CL)),
-                   "riccati_loop_stable": float(_stable(A + B @ F, continuous))}
+                   "riccati_loop_stable": float(is_stable(statespace(A + B @ F, B, C, D,
+                                                                     CL.dt)))}
         ok = (g_r < figures["level"] and r_min > 0 and res <= RESIDUAL_TOL
               and figures["min_eig_X"] >= -RESIDUAL_TOL and figures["stable"] == 1.0
               and figures["riccati_loop_stable"] == 1.0)
