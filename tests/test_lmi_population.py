@@ -261,3 +261,18 @@ def test_gamma_stage_falls_back_to_the_unscaled_plant():
     ric = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati")
     assert abs(d.gamma_opt - ric.gamma_opt) <= d.gamma_opt_accuracy + ric.gamma_opt_accuracy
     assert d.gamma_opt_accuracy <= 1e-3 * d.gamma_opt
+
+
+@pytest.mark.parametrize("seed", [100085, 100424])
+def test_walk_restarts_when_every_level_fails(seed):
+    """Campaign draws (fad7666) where both homotopy walks ended without a verified level
+    (every reconstructed loop unstable): the fresh walk from 2·γ_opt delivers one."""
+    p = draw_problem(seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # 100085: a backoff above 0.01
+        d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="lmi")
+    ric = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati")
+    assert d.verified and d.gamma <= d.gamma_target * (1 + 1e-6)
+    assert any(entry.get("rescue") for entry in d.info["homotopy"])
+    assert d.gamma_opt - d.gamma_opt_accuracy <= ric.gamma * (1 + SLACK)
+    assert d.gamma_target <= 1.05 * d.gamma_opt

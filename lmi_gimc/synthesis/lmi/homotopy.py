@@ -108,7 +108,9 @@ def reach_target(cp: ControllerProblem,
 
     Intermediate levels are only checked for stability on the way; if none of the levels
     reached verifies, the walk is repeated verifying every level, so that failures move
-    it further from γ_opt.
+    it further from γ_opt. If that finds none either, a last walk starts afresh (identity
+    coordinates, every level verified) at ``2·γ_opt``: the coordinates failed solves
+    leave behind can keep a walk from every level (``"rescue"`` in its log entries).
     """
     walk = Walk(G=np.eye(cp.n), rho=1e-6, stages=stages)
 
@@ -118,17 +120,24 @@ def reach_target(cp: ControllerProblem,
     def verified(lvl: Level) -> bool:
         return verify_level(cp, lvl) is None
 
-    def walk_once():
-        return _homotopy(step, cp.gamma_opt, cp.gamma_b, ratio=cp.ratio, confirm=verified,
-                         max_first_failures=cp.climbs)[1]
+    def walk_once(e0=None):
+        return _homotopy(step, cp.gamma_opt, cp.gamma_b, e0=e0, ratio=cp.ratio,
+                         confirm=verified, max_first_failures=cp.climbs)[1]
+
+    def restart(e0, tag):
+        walk.G, walk.rho, walk.eager = np.eye(cp.n), 1e-6, True
+        walk.successes.clear()
+        log = [{**entry, tag: True} for entry in walk_once(e0)]
+        return next((lvl for lvl in reversed(walk.successes) if verified(lvl)), None), log
 
     hlog = walk_once()
     best = next((lvl for lvl in reversed(walk.successes) if verified(lvl)), None)
     if best is None and walk.successes:
-        walk.G, walk.rho, walk.eager = np.eye(cp.n), 1e-6, True
-        walk.successes.clear()
-        hlog += [{**entry, "eager": True} for entry in walk_once()]
-        best = next((lvl for lvl in reversed(walk.successes) if verified(lvl)), None)
+        best, log = restart(None, "eager")
+        hlog += log
+    if best is None:
+        best, log = restart(1.0, "rescue")
+        hlog += log
     for entry in hlog:  # the log says what the verification found
         match = [o for o in walk.successes if o.gamma_target == entry["gamma"]]
         if not (entry["ok"] and match):
