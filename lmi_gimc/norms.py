@@ -25,7 +25,7 @@ import scipy.linalg as sla
 from .errors import LmiGimcError, OptionError, SystemError_
 from .systems import as_statespace, is_continuous
 
-__all__ = ["hinf_norm", "sigma_max"]
+__all__ = ["hinf_norm", "hinf_norm_below", "sigma_max"]
 
 _MAX_ITER = 100
 _SCREEN_KEEP = 48  # screened candidates evaluated exactly
@@ -310,3 +310,36 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
         A, B, C, D = _to_continuous(A, B, C, D)
         lam = np.linalg.eigvals(A)
     return result(*_continuous_norm(A, B, C, D, lam, tol))
+
+
+def hinf_norm_below(sys, gamma: float) -> tuple[bool, float]:
+    """Is ``‖sys‖∞ < γ``? One Hamiltonian test, not the norm: ``(holds, attained)``.
+
+    The bound holds when the system is stable, ``σ̄(D) < γ`` and σ̄ stays below γ at ω = 0,
+    at every candidate crossing of γ (the near-axis eigenvalues of the pencil of
+    :func:`hinf_norm`'s iteration) and midway between neighbouring candidates: a
+    frequency band above γ has crossings at both ends, so one of those points lies in
+    it. Otherwise ``attained`` is the largest σ̄ found (``inf`` if unstable), an attained
+    value and so a lower bound on the norm, at least γ. The test is as sound as the
+    certification step of :func:`hinf_norm`, which it shares.
+    """
+    ss = as_statespace(sys, name="sys")
+    A, B, C, D = _matrices(ss)
+    gamma = float(gamma)
+    if A.shape[0] == 0 or D.size == 0:
+        d_norm = float(np.linalg.norm(D, 2)) if D.size else 0.0
+        return d_norm < gamma, d_norm
+    lam = np.linalg.eigvals(A)
+    continuous = is_continuous(ss)
+    if (np.max(lam.real) >= 0) if continuous else (np.max(np.abs(lam)) >= 1):
+        return False, math.inf
+    if not continuous:
+        A, B, C, D = _to_continuous(A, B, C, D)
+    d_norm = float(np.linalg.norm(D, 2))  # σ̄ at ω = ∞ (at Nyquist for discrete time)
+    if d_norm >= gamma:
+        return False, d_norm
+    A, B, C = _balanced(A, B, C)
+    w = _imaginary_eigs(A, B, C, D, gamma)
+    pts = np.concatenate([[0.0], w, 0.5 * (w[:-1] + w[1:])])
+    top = float(np.max(sigma_max(A, B, C, D, pts)))
+    return (True, top) if top < gamma else (False, top)

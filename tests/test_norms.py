@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from lmi_gimc import ImproperSystemError, frequency_response, hinf_norm
+from lmi_gimc.norms import hinf_norm_below
 
 # The issue asks for 1e-9 relative agreement with closed forms; the algorithm certifies
 # ‖G‖ ∈ [value, value(1 + 2 tol)] with tol = 1e-10, and the polished peak is limited only by
@@ -349,3 +350,27 @@ def test_never_below_grid_badly_scaled_and_non_normal(seed):
         assert hinf_norm(s) >= grid * (1 - 1e-8)
         checked += 1
     assert checked >= 3
+
+
+@pytest.mark.parametrize("seed", range(16))
+def test_norm_below_agrees_with_the_exact_norm(seed):
+    """``hinf_norm_below`` decides ``‖G‖∞ < γ`` as the exact norm does, 1e-6 either side
+    of it (continuous and discrete, SISO and MIMO, with and without feedthrough), and
+    what it reports as attained is never above the norm."""
+    np.random.seed(seed)
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 21))
+    ny, nu = int(rng.integers(1, 4)), int(rng.integers(1, 4))
+    sys = (ct.drss(n, ny, nu, dt=0.05) if seed % 3 == 0
+           else ct.rss(n, ny, nu, strictly_proper=bool(seed % 2)))
+    value = hinf_norm(sys)
+    above, attained_above = hinf_norm_below(sys, value * (1 + 1e-6))
+    below, attained_below = hinf_norm_below(sys, value * (1 - 1e-6))
+    assert above and not below
+    assert max(attained_above, attained_below) <= value * (1 + 1e-11)
+    assert attained_below >= value * (1 - 1e-6)
+
+
+def test_norm_below_of_an_unstable_system_is_false():
+    holds, attained = hinf_norm_below(ct.tf([1], [1, -1]), 1e6)
+    assert not holds and attained == math.inf

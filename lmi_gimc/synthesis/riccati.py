@@ -75,7 +75,7 @@ from ..errors import (
     SystemError_,
     VerificationError,
 )
-from ..norms import hinf_norm
+from ..norms import hinf_norm, hinf_norm_below
 from ..systems import (
     PlantBlocks,
     as_statespace,
@@ -1273,13 +1273,21 @@ def _controller(nrm: _Normalized, t: _Test):
                       hint="use method='lmi'")
 
 
-def _probe(P, nmeas: int, ncon: int, nrm: _Normalized, level: float) -> float:
-    """Verified norm of the central controller at ``level`` (``inf`` if none)."""
+def _probe(P, nmeas: int, ncon: int, nrm: _Normalized, level: float, lower: float) -> float:
+    """A verified bound on the norm of the central controller at ``level``: ``level``
+    itself when the loop is stable with norm below it and not below ``lower·(1 − 1e-9)``
+    (:func:`hinf_norm_below` at both), else the exact norm (``inf`` if none)."""
     t = _test(nrm, level)
     if not t.ok:
         return math.inf
     try:
-        v = verify_controller(P, _controller(nrm, t)[0], nmeas, ncon)
+        K = _controller(nrm, t)[0]
+        CL = lft(P, K, nmeas, ncon)
+        below, attained = hinf_norm_below(CL, level)
+        floor = lower * (1.0 - 1e-9)
+        if below and (attained >= floor or not hinf_norm_below(CL, floor)[0]):
+            return level
+        v = verify_controller(P, K, nmeas, ncon)
     except LmiGimcError:
         return math.inf
     return float(v["gamma"]) if v["stable"] else math.inf
@@ -1294,7 +1302,7 @@ def _bracket(P, nmeas: int, ncon: int, nrm: _Normalized, search: _Search,
     misses its own level by a relative δ, passes of the test within δ above γ_opt are
     not taken as upper bounds."""
     level = search.gamma_opt * (1.0 + PROBE_STEP)
-    probe = _probe(P, nmeas, ncon, nrm, level)
+    probe = _probe(P, nmeas, ncon, nrm, level, search.lower)
     verified = min(delivered_norm, probe)
     # the probe's miss of its own level is the scale of rounding in the test: passes
     # closer than that above γ_opt are no evidence of feasibility
