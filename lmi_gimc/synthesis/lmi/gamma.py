@@ -469,6 +469,23 @@ def _select(solved: list[dict[str, Any]], pass_rtol: float,
     return best, acc
 
 
+def _certified_candidate(cands: list[dict[str, Any]], lower: float,
+                         upper: float) -> dict[str, Any]:
+    """The candidate reported inside the certified ``[lower, upper]``: the lowest one
+    that lies in it (a pass's γ is that of a primal point, feasible to the solver's
+    tolerance, so it errs upward), else the candidate of the run whose own bracket is
+    narrowest."""
+    slack = 1e-12 * abs(upper)
+    inside = [run["candidate"] for run in cands
+              if lower - slack <= run["candidate"]["gamma"] <= upper + slack]
+    if inside:
+        return min(inside, key=lambda r: r["gamma"])
+    return min(cands, key=lambda run: (run["upper"] if run["upper"] is not None
+                                       else math.inf) - (run["lower"] if run["lower"]
+                                                         is not None else -math.inf)
+               )["candidate"]
+
+
 def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cache: bool,
                max_passes: int, pass_rtol: float) -> dict[str, Any]:
     """γ_opt by the limit form and rescaling passes, bracketed by certified bounds (see
@@ -478,8 +495,8 @@ def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cac
     variables and the blocks' slacks; when the certified bounds are not within 1e-5
     relative, a second run rescales the variables only. Each run's candidate is its last
     acceptable pass (:func:`_acceptable`), whose coordinates also give the upper bound;
-    γ_opt is the candidate whose γ, clipped into ``[lower, upper]``, is nearest the
-    middle of that interval, and the accuracy its distance to the farther bound (at least
+    γ_opt is a candidate (:func:`_certified_candidate`) clipped into ``[lower, upper]``,
+    and the accuracy its distance to the farther bound (at least
     ``max(pass_rtol, 1e-6)·γ``). Without both bounds the passes' own estimate
     (:func:`_select`) is used, widened to any bound there is."""
     base = _equilibrate(st)
@@ -509,11 +526,7 @@ def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cac
     floor = max(pass_rtol, 1e-6)
     cands = [run for run in runs if run["candidate"] is not None]
     if certified and cands:
-        # the candidate of the run whose own bracket is narrowest
-        best = min(cands, key=lambda run: (run["upper"] if run["upper"] is not None
-                                           else math.inf) - (run["lower"] if run["lower"]
-                                                             is not None else -math.inf)
-                   )["candidate"]
+        best = _certified_candidate(cands, lower, upper)
         gamma = min(max(best["gamma"], lower), upper)
         acc = max(upper - gamma, gamma - lower, floor * abs(gamma))
     else:
@@ -542,6 +555,10 @@ def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cac
             "bounds": {"lower": lower, "upper": upper, "upper_log": ulogs}}
 
 
+#: γ_opt below this fraction of ‖z‖'s coefficients is zero to working precision
+_ZERO_RTOL = 1e-10
+
+
 def gamma_opt_scaled(b: PlantBlocks, st: Structure, discrete: bool,
                       **kw) -> dict[str, Any]:
     """:func:`_gamma_opt`, repeated with ``z`` scaled by a power of two near ``1/γ``
@@ -549,11 +566,18 @@ def gamma_opt_scaled(b: PlantBlocks, st: Structure, discrete: bool,
     its bounds are not certified: the ``−γI`` blocks are then of the size of the rest of
     the data (γ_opt 1.7e4 of an unstable plant: passes from 1.3e3 to 1.74e4 and no
     certified upper bound unscaled). The better result is kept (certified first, then
-    the narrower bracket), in the units of the original ``z``."""
+    the narrower bracket), in the units of the original ``z``. A γ below
+    :data:`_ZERO_RTOL` of the size of z's coefficients is not rescaled: it is zero to
+    working precision, and scaling z by ~1/γ would make rounding noise look like a
+    certified optimum (campaign draw 100036: 6.6e-26 → a "certified" 3.1e-17 ± 3e-23
+    where the infimum is 0)."""
     g = _gamma_opt(st, **kw)
     ref = g["bounds"]["lower"] if g["bounds"]["lower"] else g["gamma"]
     if g["certified"] and 1e-2 <= abs(g["gamma"]) <= 1e2 or not ref or ref <= 0:
         return g
+    z_size = max(float(np.linalg.norm(M)) for M in (b.C1, b.D11, b.D12))
+    if ref <= _ZERO_RTOL * z_size:
+        return g  # γ_opt = 0 to working precision: no scaling of z resolves it
     zs = 2.0 ** round(-math.log2(ref))
     bz = PlantBlocks(b.A, b.B1, b.B2, zs * b.C1, b.C2, zs * b.D11, zs * b.D12, b.D21,
                      b.D22, b.dt)
