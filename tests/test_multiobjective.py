@@ -198,6 +198,8 @@ def test_sgc_example7_h2_optimum_is_the_published_one():
     d = lg.multiobjective(_ex7(), 1, 1, minimize=lg.H2(z=Z_2))
     assert d.optimum == pytest.approx(SGC_EX7_H2_OPT, rel=1e-5)
     assert abs(d.optimum - SGC_EX7_H2_OPT) <= d.optimum_accuracy + 1e-8 * SGC_EX7_H2_OPT
+    # an H2 objective's bound is on ν² (the level of the program)
+    assert d.info["dual_bound"]["lower"] <= SGC_EX7_H2_OPT**2 * (1 + 1e-9)
     _assert_verified(d)
     # any stabilising controller's exact norm is above the optimum
     assert d.value >= SGC_EX7_H2_OPT * (1 - 1e-9)
@@ -220,6 +222,10 @@ def test_sgc_example7_hinf_against_riccati_and_design_object():
     assert d.optimum == pytest.approx(ref, rel=1e-4)
     _assert_verified(d)
     assert d.value >= ref * (1 - 1e-6)  # no controller beats the optimum
+    # the duals' certified bound lies below the optimum and within the stated accuracy
+    lower = d.info["dual_bound"]["lower"]
+    assert ref * (1 - 1e-4) <= lower <= ref * (1 + 1e-9)
+    assert d.optimum - lower <= d.optimum_accuracy
     des = d.design
     assert isinstance(des, lg.Design) and des.method == "multiobjective-lmi"
     assert des.verified and des.gamma == pytest.approx(d.value, rel=1e-12)
@@ -251,26 +257,26 @@ def _population_references(count: int, seed: int):
     return out
 
 
-#: known defect (see the notes of issue 18): on this draw the SGC passes plateau 2e-3
-#: above the optimum (1.37228 against 1.369559) while they agree with each other to
-#: 5e-4, so the stated accuracy (twice their spread) does not cover the error. The test
-#: fails when this changes, fixed or not, so that the list stays true.
+#: known defect (docs/multiobjective.md): on this draw the SGC passes plateau 2e-3 above
+#: the optimum (1.37228 against 1.369559); the dual bound's accuracy covers it, but the
+#: optimum is not within 1e-3. The test fails when this changes, so the list stays true.
 SGC_PLATEAU = {"s100005-1x1-unstable-W2const-W3highpass-ct"}
 
 
 def test_single_hinf_objective_equals_gamma_opt_on_a_population():
     refs = _population_references(20, 1)
     assert len(refs) >= 5
-    off = set()
+    far = set()
     for p, ric in refs:
         d = lg.multiobjective(p.plant, p.nmeas, p.ncon, minimize=lg.Hinf())
         _assert_verified(d)
         assert d.value >= ric * (1 - 1e-6), p.name
-        # the stated accuracy covers the true error; the optimum is within 1e-3
-        if not (abs(d.optimum - ric) <= d.optimum_accuracy + 1e-8 * ric
-                and d.optimum == pytest.approx(ric, rel=1e-3)):
-            off.add(p.name)
-    assert off == SGC_PLATEAU
+        # the stated accuracy covers the true error on every draw
+        assert abs(d.optimum - ric) <= d.optimum_accuracy + 1e-8 * ric, p.name
+        assert d.info["dual_bound"]["lower"] <= ric * (1 + 1e-8), p.name
+        if d.optimum != pytest.approx(ric, rel=1e-3):
+            far.add(p.name)
+    assert far == SGC_PLATEAU
 
 
 def test_discrete_hinf_against_riccati_and_discrete_regions():

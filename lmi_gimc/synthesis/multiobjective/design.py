@@ -156,17 +156,25 @@ CONFIRMED_RTOL_FLOOR = 1e-6
 
 
 def _accuracy(ps: passes.PassesResult, optimum: float, is_h2: bool, pass_rtol: float) -> float:
-    """Twice the spread of the two lowest pass optima (objective units), at least
-    ``max(pass_rtol, CONFIRMED_RTOL_FLOOR)·optimum``; :data:`UNCONFIRMED_RTOL` relative
-    with one pass. The agreement of the passes, not a certified bound (the factor 2 and
-    the floor are calibrated against Riccati optima in docs/multiobjective.md)."""
+    """Twice the spread of the two lowest pass optima (objective units;
+    :data:`UNCONFIRMED_RTOL` relative with one pass), at least ``max(pass_rtol,
+    CONFIRMED_RTOL_FLOOR)·optimum``, and at least the distance down to the certified lower
+    bound of the duals (:mod:`.bound`) when there is one. The spread is the agreement of
+    the passes, not a bound: it covers a level that lies below the optimum (an
+    inaccurate primal point); the dual bound covers one that plateaus above it
+    (docs/multiobjective.md)."""
+    floor = max(pass_rtol, CONFIRMED_RTOL_FLOOR) * optimum
     lv = sorted(ps.levels)
     if len(lv) < 2:
-        return float(UNCONFIRMED_RTOL * optimum)
-    change = 2 * (lv[1] - lv[0])
-    if is_h2:
-        change = change / (2 * max(optimum, 1e-300))
-    return float(max(change, max(pass_rtol, CONFIRMED_RTOL_FLOOR) * optimum))
+        spread = UNCONFIRMED_RTOL * optimum
+    else:
+        spread = 2 * (lv[1] - lv[0])
+        if is_h2:
+            spread = spread / (2 * max(optimum, 1e-300))
+    if ps.lower is None:
+        return float(max(spread, floor))
+    low = math.sqrt(max(ps.lower, 0.0)) if is_h2 else ps.lower
+    return float(max(optimum - low, min(spread, UNCONFIRMED_RTOL * optimum), floor))
 
 
 @dataclass(frozen=True)
@@ -408,7 +416,8 @@ def _info(ps: passes.PassesResult, s2, Km: ControllerMatrices, t_verify, t_start
     total_sdp = ps.total_time + s2.stats["total_time"]
     return {"method": "sgc", "formulation": st.form,
             "conservative": len(st.specs) > 1 or st.region is not None, "note": _NOTE,
-            "passes": list(ps.levels), "stage1": dict(ps.stage.stats),
+            "passes": list(ps.levels), "dual_bound": {"lower": ps.lower, **ps.lower_log},
+            "stage1": dict(ps.stage.stats),
             "stage2": dict(s2.stats), "kappa": s2.kappa, "cond_factor": Km.cond_factor,
             "solve_time": solve, "compile_time": total_sdp - solve, "verify_time": t_verify,
             "total_time": time.perf_counter() - t_start}

@@ -13,7 +13,7 @@ less than ``pass_rtol`` relative.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -77,7 +77,9 @@ class PassesResult:
     ``stage`` is the stage-1 solution with the lowest optimum; ``coordinates`` two plants
     for the controller stage, each with the Lyapunov variables of that solution in its
     coordinates: the plant in which the solution is close to the identity, then the plant
-    it was solved for. ``levels`` is the optimum of every pass (γ or ν²).
+    it was solved for. ``levels`` is the optimum of every pass (γ or ν²). ``lower`` is
+    the certified lower bound from the duals of the best pass (:mod:`.bound`), None when
+    they give none; ``lower_log`` says how it was found or why not.
     """
 
     stage: program.StageResult
@@ -85,6 +87,8 @@ class PassesResult:
     levels: tuple[float, ...]
     solve_time: float
     total_time: float
+    lower: float | None = None
+    lower_log: dict = field(default_factory=dict)
 
 
 def _pass(form, bk, specs, constraint_levels, parts, solver, options):
@@ -161,4 +165,5 @@ def optimum_passes(form: str, b: PlantBlocks, specs, constraint_levels: list, pa
     T = rescaling(form, best.values)
     raw = {k: v for k, v in best.values.items() if k in ("X", "Y")}
     coords = ((similar(best_b, T), transform_values(form, best.values, T)), (best_b, raw))
-    return PassesResult(best, coords, tuple(levels), solve_time, total_time)
+    lower, log = best.lower_bound() if best.lower_bound else (None, {"reason": "no duals"})
+    return PassesResult(best, coords, tuple(levels), solve_time, total_time, lower, log)

@@ -12,6 +12,7 @@ division the controller recovery makes (:mod:`.recovery`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,6 +23,7 @@ from ...errors import SolverError
 from ...systems import PlantBlocks
 from ..conic import solve_cvxpy
 from . import sgc
+from .bound import dual_lower_bound
 from .specs import H2, ChannelBlocks
 
 __all__ = ["StageResult", "build_lmis", "solve_optimum", "solve_controller"]
@@ -41,6 +43,10 @@ class StageResult:
     kappa: float | None
     stats: dict[str, Any] = field(default_factory=dict)
     definite: bool = True
+    #: ``() -> (bound or None, log)``: a certified lower bound on the program's optimum
+    #: from this solve's duals (:mod:`.bound`), computed on demand
+    lower_bound: Callable[[], tuple[float | None, dict[str, Any]]] | None = field(
+        default=None, repr=False, compare=False)
 
 
 def make_variables(form: str, b: PlantBlocks):
@@ -110,7 +116,7 @@ def solve_optimum(form: str, b: PlantBlocks, channels: list[ChannelBlocks],
     problem = cp.Problem(cp.Minimize(t), [lmi.constraint() for lmi in lmis] + extra)
     stats = solve_cvxpy(problem, solver, options, "multiobjective optimum")
     return StageResult(float(t.value), v.values(), _residual(lmis), None, stats,
-                       _definite(lmis))
+                       _definite(lmis), lambda: dual_lower_bound(problem, t))
 
 
 def solve_controller(form: str, b: PlantBlocks, channels: list[ChannelBlocks], levels: list,
