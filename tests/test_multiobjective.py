@@ -266,17 +266,23 @@ SGC_PLATEAU = {"s100005-1x1-unstable-W2const-W3highpass-ct"}
 def test_single_hinf_objective_equals_gamma_opt_on_a_population():
     refs = _population_references(20, 1)
     assert len(refs) >= 5
-    far = set()
+    far, bounded = set(), 0
     for p, ric in refs:
         d = lg.multiobjective(p.plant, p.nmeas, p.ncon, minimize=lg.Hinf())
         _assert_verified(d)
         assert d.value >= ric * (1 - 1e-6), p.name
         # the stated accuracy covers the true error on every draw
         assert abs(d.optimum - ric) <= d.optimum_accuracy + 1e-8 * ric, p.name
-        assert d.info["dual_bound"]["lower"] <= ric * (1 + 1e-8), p.name
+        # the duals' bound, where the moved duals stay in their cones, is sound
+        lower = d.info["dual_bound"]["lower"]
+        if lower is not None:
+            assert lower <= ric * (1 + 1e-8), p.name
+            bounded += 1
         if d.optimum != pytest.approx(ric, rel=1e-3):
             far.add(p.name)
     assert far == SGC_PLATEAU
+    # found on 12 of 12 draws (11 of 12 with python-control's slycot-free realisations)
+    assert bounded >= 0.8 * len(refs)
 
 
 def test_discrete_hinf_against_riccati_and_discrete_regions():
