@@ -276,3 +276,16 @@ def test_walk_restarts_when_every_level_fails(seed):
     assert any(entry.get("rescue") for entry in d.info["homotopy"])
     assert d.gamma_opt - d.gamma_opt_accuracy <= ric.gamma * (1 + SLACK)
     assert d.gamma_target <= 1.05 * d.gamma_opt
+
+
+@pytest.mark.parametrize("seed", [100005, 100027, 100102])
+def test_reported_gamma_is_the_lowest_candidate_in_the_bracket(seed):
+    """Campaign draws (fad7666) where the candidate of the run with the narrower bracket
+    lay 2.6e-5 to 5.5e-5 above the optimum while the first run's candidate, also inside
+    the certified bracket, was within 1e-7: the lowest candidate inside is reported."""
+    p = draw_problem(seed)
+    d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="lmi")
+    ric = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati")
+    assert d.info["gamma_certified"]
+    assert abs(d.gamma_opt - ric.gamma_opt) <= REL_TOL * ric.gamma_opt
+    assert abs(d.gamma_opt - ric.gamma_opt) <= d.gamma_opt_accuracy + ric.gamma_opt_accuracy
