@@ -25,6 +25,7 @@ from ..conic import (
     unit_objective,
 )
 from ..conic import retry as retry_with
+from ..duality import repair_duals
 from .algebra import basis_mats, basis_pairs, expand_factor, strict_margin, sym
 from .structure import LmiData, Structure, plant_structure
 
@@ -274,39 +275,15 @@ def _upper_bound(st: Structure, LR, LS, W, last: dict[str, Any], base, *, eps: f
     return None, log
 
 
-def _repaired_dual(data, Z: list[np.ndarray], nvar: int) -> tuple[float, float, float]:
-    """Weak-duality lower bound from approximate duals ``Z`` of ``min γ s.t. G_i(x) ⪰ 0``.
-
-    ``Z_i = F_i F_iᵀ`` is moved to ``F_i (I + D_i) F_iᵀ`` with the least-squares ``D``
-    (in the span of ``F_iᵀ G_ik F_i``) that satisfies the dual equality constraints
-    ``Σ_i ⟨G_ik, ·⟩ = c_k`` (``c = e_γ``) exactly; the moved duals are positive
-    semidefinite whenever ``λ_min(I + D) ≥ 0``, and then ``−Σ ⟨G_i0, ·⟩`` bounds the
-    infimum from below up to ``Σ_k x_k r_k`` at the optimum x, r the residual left of the
-    dual constraints (rounding). Returns ``(bound, min_i λ_min(I + D_i), r)``.
-    """
-    c = unit_objective(nvar)
-    Fs, Hs = [], []
-    r = c.copy()
-    for (_, Gk), z in zip(data, Z, strict=True):
-        w, V = np.linalg.eigh(sym(z))
-        F = V * np.sqrt(np.maximum(w, 0.0))
-        H = np.matmul(np.matmul(F.T, Gk), F).reshape(nvar, -1)
-        r -= H @ np.eye(F.shape[0]).ravel()      # ⟨G_ik, Z_i⟩ = tr(Fᵀ G_ik F)
-        Fs.append(F)
-        Hs.append(H)
-    M = sum(H @ H.T for H in Hs)
-    y = np.linalg.lstsq(M, r, rcond=None)[0]
-    for _ in range(2):  # iterative refinement of the least-squares solution
-        y += np.linalg.lstsq(M, r - M @ y, rcond=None)[0]
-    lam, bound, left = math.inf, 0.0, c.copy()
-    for (G0, Gk), F, H in zip(data, Fs, Hs, strict=True):
-        m = F.shape[0]
-        D = (y @ H).reshape(m, m)
-        lam = min(lam, float(np.linalg.eigvalsh(sym(D))[0]) + 1.0)
-        Zr = F @ (np.eye(m) + D) @ F.T
-        bound -= float(np.sum(G0 * Zr))
-        left -= Gk.reshape(nvar, -1) @ Zr.ravel()
-    return bound, lam, left
+def _repaired_dual(data, Z: list[np.ndarray], nvar: int) -> tuple[float, float, np.ndarray]:
+    """Weak-duality lower bound from approximate duals ``Z`` of ``min γ s.t. G_i(x) ⪰ 0``
+    (:func:`..duality.repair_duals`: ``Z_i = F_i F_iᵀ`` moved to ``F_i (I + D_i) F_iᵀ``
+    so that the dual constraints hold; valid when ``λ_min(I + D) ≥ 0``).
+    Returns ``(bound, min_i λ_min(I + D_i), r)``, r the residual left of the dual
+    constraints (rounding), which enters as ``Σ_k x_k r_k`` at the optimum x."""
+    parts = [("psd", G0, Gk.reshape(nvar, -1).T, z, G0.shape)
+             for (G0, Gk), z in zip(data, Z, strict=True)]
+    return repair_duals(parts, unit_objective(nvar))
 
 
 def _lower_bound(st: Structure, res: dict[str, Any],
