@@ -302,14 +302,23 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
         return result(0.0, 0.0)
     if A.shape[0] == 0:
         return result(float(np.linalg.norm(D, 2)), 0.0)
-    # stability is decided on the realisation as given, as lmi_gimc.systems.is_stable does
+    data = _stable_continuous(A, B, C, D, continuous)
+    if data is None:
+        return result(math.inf, math.nan)
+    return result(*_continuous_norm(*data, tol))
+
+
+def _stable_continuous(A, B, C, D, continuous: bool):
+    """``(A, B, C, D, eigenvalues)`` of the continuous equivalent of a realisation with
+    states, or None if it is unstable (decided on the realisation as given, as
+    :func:`lmi_gimc.systems.is_stable` does)."""
     lam = np.linalg.eigvals(A)
     if (np.max(lam.real) >= 0) if continuous else (np.max(np.abs(lam)) >= 1):
-        return result(math.inf, math.nan)
-    if not continuous:
-        A, B, C, D = _to_continuous(A, B, C, D)
-        lam = np.linalg.eigvals(A)
-    return result(*_continuous_norm(A, B, C, D, lam, tol))
+        return None
+    if continuous:
+        return A, B, C, D, lam
+    A, B, C, D = _to_continuous(A, B, C, D)
+    return A, B, C, D, np.linalg.eigvals(A)
 
 
 def hinf_norm_below(sys, gamma: float) -> tuple[bool, float]:
@@ -329,12 +338,10 @@ def hinf_norm_below(sys, gamma: float) -> tuple[bool, float]:
     if A.shape[0] == 0 or D.size == 0:
         d_norm = float(np.linalg.norm(D, 2)) if D.size else 0.0
         return d_norm < gamma, d_norm
-    lam = np.linalg.eigvals(A)
-    continuous = is_continuous(ss)
-    if (np.max(lam.real) >= 0) if continuous else (np.max(np.abs(lam)) >= 1):
+    data = _stable_continuous(A, B, C, D, is_continuous(ss))
+    if data is None:
         return False, math.inf
-    if not continuous:
-        A, B, C, D = _to_continuous(A, B, C, D)
+    A, B, C, D, _ = data
     d_norm = float(np.linalg.norm(D, 2))  # σ̄ at ω = ∞ (at Nyquist for discrete time)
     if d_norm >= gamma:
         return False, d_norm
