@@ -63,7 +63,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import ALL_COMPLETED, FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from importlib import import_module
@@ -483,6 +483,20 @@ def _stop(pool: ProcessPoolExecutor) -> None:
         process.join()
 
 
+#: Seconds between the main thread's checks for a pending Ctrl-C while it waits on workers.
+_POLL_SECONDS = 0.2
+
+
+def _wait(futures, return_when=ALL_COMPLETED) -> set:
+    """``concurrent.futures.wait`` in short timed slices: a SIGINT that the kernel hands to
+    another thread of this process (the pool's manager or feeder thread) only sets a flag,
+    and the main thread acts on it when its wait returns, not when the slow point ends."""
+    while True:
+        done, pending = wait(futures, timeout=_POLL_SECONDS, return_when=return_when)
+        if not pending or (done and return_when == FIRST_COMPLETED):
+            return done
+
+
 def _drain(pool: ProcessPoolExecutor, queue: deque[_Task], suspects: list[_Task],
            workers: int) -> Iterator[dict[str, Any]]:
     """Rows of the queued points, computed on ``pool`` until the queue is empty or the pool
@@ -500,7 +514,7 @@ def _drain(pool: ProcessPoolExecutor, queue: deque[_Task], suspects: list[_Task]
                 break
         if not inflight:
             break
-        done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
+        done = _wait(list(inflight), FIRST_COMPLETED)
         for fut in done:
             task = inflight.pop(fut)
             if isinstance(fut.exception(), BrokenProcessPool):
@@ -509,7 +523,7 @@ def _drain(pool: ProcessPoolExecutor, queue: deque[_Task], suspects: list[_Task]
                 continue
             yield _future_row(fut, task)
     # after a break every unfinished future fails with the pool; some may have finished
-    wait(list(inflight))
+    _wait(list(inflight))
     for fut, task in inflight.items():
         if isinstance(fut.exception(), BrokenProcessPool):
             suspects.append(task)
@@ -555,7 +569,7 @@ def _run_isolated(tasks: Sequence[_Task]) -> Iterator[dict[str, Any]]:
             if pool is None:
                 pool = _new_pool(1)
             fut = _submit(pool, task)
-            wait([fut])
+            _wait([fut])
             if isinstance(fut.exception(), BrokenProcessPool):
                 pool.shutdown(wait=True)
                 pool = None

@@ -27,7 +27,7 @@ def crash_on_large_w1(P, nmeas, ncon, **options):
 
 #: Seconds :func:`slow_on_large_w1` waits at a large W1 (far longer than the test that
 #: interrupts it takes to send the interrupt).
-SLOW_SECONDS = 60.0
+SLOW_SECONDS = 120.0
 
 
 def slow_on_large_w1(P, nmeas, ncon, **options):

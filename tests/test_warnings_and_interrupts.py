@@ -103,15 +103,30 @@ def test_dask_worker_with_threads_gives_the_serial_table(regular):
 
 
 INTERRUPTED_SWEEP = textwrap.dedent("""
+    import signal
     import sys
+    import threading
+    import time
     import lmi_gimc as lg
     from lmi_gimc.sweep import SweepInterrupted, run_sweep
 
+    def interrupt_a_helper_thread():
+        # once the main thread waits on the workers again, SIGINT to one of the pool's
+        # own threads, as the kernel may deliver a terminal's Ctrl-C
+        time.sleep(0.5)
+        me, main = threading.current_thread(), threading.main_thread()
+        other = next(t for t in threading.enumerate() if t not in (me, main))
+        signal.pthread_kill(other.ident, signal.SIGINT)
+
     if __name__ == "__main__":
         problem = lg.load_problem(sys.argv[1]).with_params({"W2.constant": 0.1})
+        rows = []
 
         def on_row(row):
             print("row", row["point"], row["status"], flush=True)
+            rows.append(row)
+            if len(rows) == 2 and sys.argv[3] == "thread":
+                threading.Thread(target=interrupt_a_helper_thread, daemon=True).start()
 
         try:
             run_sweep(problem, ["W1.dc_gain=10,10000,100"],
@@ -124,9 +139,12 @@ INTERRUPTED_SWEEP = textwrap.dedent("""
 """)
 
 
-def test_ctrl_c_stops_a_local_sweep_and_keeps_its_finished_rows(tmp_path):
-    # points 0 and 2 are quick, point 1 sleeps (sweep_helpers.slow_on_large_w1): after the
-    # two quick rows one worker waits idle for work and the other is inside point 1
+@pytest.mark.parametrize("target", ["group", "thread"])
+def test_ctrl_c_stops_a_local_sweep_and_keeps_its_finished_rows(tmp_path, target):
+    # points 0 and 2 are quick, point 1 sleeps (sweep_helpers.slow_on_large_w1, 120 s):
+    # after the two quick rows one worker waits idle for work and the other is inside
+    # point 1. "group": SIGINT to the process group, as a terminal sends it; "thread": to
+    # a helper thread of the sweep process only (the kernel may pick any thread)
     script = tmp_path / "sweep_script.py"
     script.write_text(INTERRUPTED_SWEEP)
     out = tmp_path / "rows.csv"
@@ -134,13 +152,14 @@ def test_ctrl_c_stops_a_local_sweep_and_keeps_its_finished_rows(tmp_path):
     # a session of its own: the signal goes to the whole process group, as a terminal's
     # Ctrl-C reaches the parent and its workers alike
     proc = subprocess.Popen([sys.executable, str(script),
-                             str(ROOT / "problems" / "hydraulic_actuator.toml"), str(out)],
+                             str(ROOT / "problems" / "hydraulic_actuator.toml"), str(out), target],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=env, start_new_session=True)
     try:
         lines = [proc.stdout.readline().strip() for _ in range(2)]
         assert all(ln.startswith("row ") for ln in lines), (lines, proc.stderr.read())
-        os.killpg(proc.pid, signal.SIGINT)
+        if target == "group":
+            os.killpg(proc.pid, signal.SIGINT)
         rest, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
