@@ -274,3 +274,24 @@ def test_bad_options_fail_clearly():
         hinfsyn_youla(P, 1, 1, basis_tol=0.0)
     with pytest.raises(lg.ProblemError, match="max_variables"):
         hinfsyn_youla(P, 1, 1, max_variables=0)
+
+
+def test_a_time_limit_stops_the_basis_growth_after_the_first_step_and_says_so():
+    """Draw 200057 (SISO, singular, Tustin): the exact norm improves by more than the
+    basis tolerance at every step for minutes (poles run to z = -1), so the default
+    growth ends at the time limit; a tiny limit keeps the first step only."""
+    p = draw_problem(200057)
+    with pytest.warns(RuntimeWarning, match="basis growth stopped at .* time limit"):
+        d = hinfsyn_youla(p.plant, p.nmeas, p.ncon, time_limit=1e-3)
+    search = d.info["basis_search"]
+    assert len(search.sizes) == 1
+    assert search.stop_reason.startswith("time limit (0.001 s)")
+    assert d.stable and d.gamma == pytest.approx(search.gammas[0], rel=1e-6)
+    ver = lg.verify_controller(p.plant, d.controller, p.nmeas, p.ncon)
+    assert ver["stable"] and ver["gamma"] == pytest.approx(d.gamma, rel=1e-9)
+
+
+@pytest.mark.parametrize("bad", [0, -1.0, "10", True])
+def test_a_bad_time_limit_names_the_option(bad):
+    with pytest.raises(lg.ProblemError, match="time_limit"):
+        hinfsyn_youla(unstable_nmp_plant(), 1, 1, time_limit=bad)

@@ -155,6 +155,7 @@ __all__ = [
     "DEFAULT_GRID_POINTS_MATRIX",
     "DEFAULT_BASIS_TOL",
     "MAX_VARIABLES",
+    "DEFAULT_TIME_LIMIT",
     "EXTENSION_RATIO",
     "REGULARIZATION",
 ]
@@ -169,6 +170,8 @@ DEFAULT_GRID_POINTS_MATRIX = 40
 DEFAULT_BASIS_TOL = 5e-3
 #: Largest number of real coefficients θ of an automatically grown basis.
 MAX_VARIABLES = 250
+#: Default seconds for the growth of an automatic basis (``time_limit``).
+DEFAULT_TIME_LIMIT = 20.0
 #: Ratio between successive extension poles above the fastest problem pole.
 EXTENSION_RATIO = 3.0
 #: Relative regularisation of the central H2 design of a singular plant.
@@ -1390,15 +1393,15 @@ def _clarabel_data(prog: _Program, T: np.ndarray):
     return ConicData(sp.csc_matrix((nvar, nvar)), q, A, b, cones)
 
 
-def _clarabel_run(data: ConicData, solver_options):
+def _clarabel_run(data: ConicData, solver_options, retry: bool = True):
     """Solve with Clarabel (:func:`lmi_gimc.synthesis.conic.run_clarabel`), retrying with
-    safer settings on a numerical failure.
+    safer settings on a numerical failure (``retry``).
 
     Returns ``(status, z, solve_time, retries, error)``; a bad option is returned at once
     as a :class:`SolverError` (no retries).
     """
     base = dict(solver_options or {})
-    attempts = [base] + [{**base, **r} for r in _CLARABEL_RETRIES]
+    attempts = [base] + [{**base, **r} for r in _CLARABEL_RETRIES if retry]
     try:
         run = run_clarabel(data, attempts)
     except SolverError as err:
@@ -1421,7 +1424,9 @@ def _solve_direct(prog: _Program, T: np.ndarray, solver_options, t0: float) -> _
         return _Solution(np.zeros(prog.nth), math.nan, "optimal",
                          time.perf_counter() - t0, 0.0, 0)
     t1 = time.perf_counter()
-    status, z, solve_time, retries, error = _clarabel_run(data, solver_options)
+    # the least-norm polish is optional: one attempt (retries cost up to 20 solves)
+    status, z, solve_time, retries, error = _clarabel_run(
+        data, solver_options, retry=prog.least_norm_bound is None)
     build = (t1 - t0) + max(0.0, (time.perf_counter() - t1) - solve_time)
     ok = status in SOLVED and z is not None
     th = T @ z[:prog.nth] if ok else None
@@ -1465,7 +1470,8 @@ def _solve_cvxpy(prog: _Program, T: np.ndarray, solver: str, solver_options,
         cons += _cvxpy_norm(d, x, T, bound)
     problem = cp.Problem(cp.Minimize(obj if prog.minimize else 0), cons)
     t1 = time.perf_counter()
-    status, solve_time, retries, error = _cvxpy_run(problem, solver, solver_options)
+    status, solve_time, retries, error = _cvxpy_run(problem, solver, solver_options,
+                                                    retry=prog.least_norm_bound is None)
     build = (t1 - t0) + max(0.0, (time.perf_counter() - t1) - solve_time)
     ok = status in SOLVED and x.value is not None
     th = T @ np.asarray(x.value, dtype=float) if ok else None
@@ -1475,11 +1481,12 @@ def _solve_cvxpy(prog: _Program, T: np.ndarray, solver: str, solver_options,
     return _Solution(th, beta, status, build, solve_time, retries, error)
 
 
-def _cvxpy_run(problem, solver: str, solver_options):
-    """``(status, solve_time, retries, error)`` of ``problem.solve`` with Clarabel retries."""
+def _cvxpy_run(problem, solver: str, solver_options, retry: bool = True):
+    """``(status, solve_time, retries, error)`` of ``problem.solve`` with Clarabel retries
+    (``retry``)."""
     base = dict(solver_options or {})
     attempts = [base]
-    if str(solver).upper() == "CLARABEL":
+    if retry and str(solver).upper() == "CLARABEL":
         attempts += [{**base, **r} for r in _CLARABEL_RETRIES]
     solve_time, error, status, retries = 0.0, None, "solver_error", 0
     for k, opts in enumerate(attempts):
@@ -1865,20 +1872,41 @@ def _central_step(ctx: _Context) -> float:
     return v["gamma"] if v["stable"] else math.inf
 
 
+def _over_time(time_limit: float | None, started: float, last: float, sizes: list[int],
+               n_next: int) -> str:
+    """Why the next basis step would end past ``time_limit`` (``""`` if it would not): a
+    step's solves cost at least the square of its size relative to the last one's."""
+    if time_limit is None or not sizes:
+        return ""
+    elapsed = time.perf_counter() - started
+    predicted = last * (n_next / sizes[-1]) ** 2
+    if elapsed + predicted <= time_limit:
+        return ""
+    return (f"time limit ({time_limit:g} s): {elapsed:.1f} s spent, the step to {n_next} "
+            f"functions would take about {predicted:.1f} s more")
+
+
 def _grow(ctx: _Context, kind: str, basis_tol: float, grid: np.ndarray,
-          max_variables: int) -> tuple[_Step, BasisSearch]:
-    """Solve over a growing basis until the exact norm stops improving."""
+          max_variables: int, time_limit: float | None) -> tuple[_Step, BasisSearch]:
+    """Solve over a growing basis until the exact norm stops improving (or the next step
+    would pass the size or the time limit)."""
+    started = time.perf_counter()
     nuny = ctx.param.blocks.nu * ctx.param.blocks.ny
     central = _central_step(ctx)
     best: _Step | None = None
     sizes, gammas, bounds = [], [], []
     reason = "size limit"
-    previous = central
+    previous, last = central, 0.0
     for basis in basis_sequence(kind, ctx.param, ctx.P):
         if best is not None and basis.n_functions * nuny > max_variables:
             reason = f"size limit ({max_variables} coefficients)"
             break
+        reason = _over_time(time_limit, started, last, sizes, basis.n_functions)
+        if reason:
+            break
+        t_step = time.perf_counter()
         step = _solve_on_basis(ctx, basis, grid)
+        last = time.perf_counter() - t_step
         sizes.append(basis.n_functions)
         gammas.append(step.gamma)
         bounds.append(step.beta)
@@ -1892,6 +1920,11 @@ def _grow(ctx: _Context, kind: str, basis_tol: float, grid: np.ndarray,
                       f"{' functions' if len(sizes) > 1 else ''} to {sizes[-1]} functions")
             break
         previous = step.gamma
+    if reason.startswith("time limit"):
+        warnings.warn(f"Youla basis growth stopped at {sizes[-1]} functions, exact norm "
+                      f"{gammas[-1]:.6g} still improving by more than {basis_tol:g}: "
+                      f"{reason}; pass a larger time_limit (or None)", RuntimeWarning,
+                      stacklevel=4)
     if not ctx.specs and central < best.gamma * (1 - 1e-9):
         best = _zero_step(ctx, best)  # Q = 0 is in the search space: never worse
         reason += "; the central controller (Q = 0) is better than every step"
@@ -1920,17 +1953,17 @@ def _zero_step(ctx: _Context, step: _Step) -> _Step:
 # the method
 # ---------------------------------------------------------------------------------------
 def _search(ctx: _Context, kind: str, basis, basis_tol: float, grid: np.ndarray,
-            max_variables: int) -> tuple[_Step, BasisSearch]:
+            max_variables: int, time_limit: float | None) -> tuple[_Step, BasisSearch]:
     """The design over the given basis, or over the automatic one grown."""
     if kind != "given":
-        return _grow(ctx, kind, basis_tol, grid, max_variables)
+        return _grow(ctx, kind, basis_tol, grid, max_variables, time_limit)
     step = _solve_on_basis(ctx, basis, grid)
     return step, BasisSearch("given", basis, basis.n_functions, basis.poles,
                              (basis.n_functions,), (step.gamma,), (step.beta,),
                              _central_step(ctx), "the basis was given", basis_tol)
 
 
-def _check_options(tol, basis_tol, max_iter, interface, max_variables) -> None:
+def _check_options(tol, basis_tol, max_iter, interface, max_variables, time_limit) -> None:
     if not (0 < tol < 1):
         raise ProblemError(f"tol must be in (0, 1), got {tol}", key="tol")
     if not (0 < basis_tol < 1):
@@ -1943,6 +1976,10 @@ def _check_options(tol, basis_tol, max_iter, interface, max_variables) -> None:
     if int(max_variables) < 1:
         raise ProblemError(f"max_variables must be >= 1, got {max_variables}",
                            key="max_variables")
+    if time_limit is not None and (isinstance(time_limit, bool) or not (
+            isinstance(time_limit, (int, float)) and time_limit > 0)):
+        raise ProblemError(f"time_limit must be a positive number of seconds or None, got "
+                           f"{time_limit!r}", key="time_limit")
 
 
 def _basis_kind(basis, dt: float) -> str:
@@ -2112,7 +2149,8 @@ def hinfsyn_youla(P, nmeas: int, ncon: int, *, basis: Basis | str | None = None,
                   basis_tol: float = DEFAULT_BASIS_TOL, max_variables: int = MAX_VARIABLES,
                   max_iter: int = 20, n_grid: int | None = None, solver: str = "CLARABEL",
                   solver_options: dict[str, Any] | None = None, minimal_tol: float = 1e-12,
-                  interface: str = "direct") -> Design:
+                  interface: str = "direct",
+                  time_limit: float | None = DEFAULT_TIME_LIMIT) -> Design:
     """H∞ design of the Youla parameter over a stable basis, by SOCP on a refined grid.
 
     Parameters
@@ -2138,6 +2176,12 @@ def hinfsyn_youla(P, nmeas: int, ncon: int, *, basis: Basis | str | None = None,
     basis_tol, max_variables
         Growth of an automatic basis: relative improvement below which it stops, and the
         largest number of coefficients θ.
+    time_limit : float or None
+        Seconds for the growth of an automatic basis (default
+        :data:`DEFAULT_TIME_LIMIT`): no step starts that would end past it (a step costs
+        at least the square of its size relative to the last one's); the first step
+        always runs. A stop while the norm still improves warns (RuntimeWarning).
+        ``None``: no limit.
     max_iter : int
         Solves per basis (unmet tolerance: RuntimeWarning, ``info["converged"] = False``).
     solver, solver_options, interface, minimal_tol
@@ -2168,10 +2212,11 @@ def hinfsyn_youla(P, nmeas: int, ncon: int, *, basis: Basis | str | None = None,
     pb = partition(Ps, nmeas, ncon)
     if n_grid is None:
         n_grid = DEFAULT_GRID_POINTS if min(pb.nz, pb.nw) == 1 else DEFAULT_GRID_POINTS_MATRIX
-    _check_options(tol, basis_tol, max_iter, interface, max_variables)
+    _check_options(tol, basis_tol, max_iter, interface, max_variables, time_limit)
     kind = _basis_kind(basis, _dt_of(Ps))
     param = parametrize(Ps, nmeas, ncon, central)
     ctx, grid0 = _context(Ps, nmeas, ncon, param, specs, grid, n_grid, basis, tol,
                           max_iter, solver, solver_options, interface)
-    step, search = _search(ctx, kind, basis, basis_tol, grid0, max_variables)
+    step, search = _search(ctx, kind, basis, basis_tol, grid0, max_variables,
+                           time_limit)
     return _deliver(ctx, step, search, minimal_tol)
