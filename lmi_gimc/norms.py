@@ -9,7 +9,12 @@ frequency exceeds it. Each new lower bound is polished by a bounded scalar maxim
 σ̄(G(jω_peak)) with ``‖G‖∞ ∈ [value, value·(1 + 2 tol)]``.
 
 Discrete-time systems are mapped to continuous time by the norm-preserving bilinear
-(Cayley) transform ``z = (1 + s)/(1 - s)``; the peak frequency is mapped back.
+(Cayley) transform ``z = (1 + s)/(1 - s)``; the peak frequency is mapped back. The map
+sends poles next to ``z = −1`` (singular Tustin designs put controller poles within 1e-9
+of it) far out, where σ̄ loses its accuracy; the norm of such a system is also computed on
+``G(−z)`` (the same norm: ``z → −z`` maps the circle onto itself), which brings them next
+to ``z = 1``, and the larger value is reported, with a RuntimeWarning when the two
+disagree. A σ̄ evaluation that meets a pole on the axis gives ``inf``.
 
 [BS90] N. A. Bruinsma and M. Steinbuch, "A fast algorithm to compute the H∞-norm of a
 transfer function matrix", Systems & Control Letters 14 (1990) 287–293.
@@ -18,6 +23,7 @@ transfer function matrix", Systems & Control Letters 14 (1990) 287–293.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import scipy.linalg as sla
@@ -29,6 +35,11 @@ __all__ = ["hinf_norm", "hinf_norm_below", "sigma_max"]
 
 _MAX_ITER = 100
 _SCREEN_KEEP = 48  # screened candidates evaluated exactly
+#: Discrete poles this close to z = −1 map to continuous poles beyond 2/_NEAR_NYQUIST:
+#: the norm is then also computed on G(−z) (module docstring).
+_NEAR_NYQUIST = 1e-3
+#: Relative disagreement of the two orientations that is reported as a warning.
+_ORIENTATION_RTOL = 1e-6
 
 
 def sigma_max(A, B, C, D, omega) -> np.ndarray:
@@ -305,7 +316,35 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
     data = _stable_continuous(A, B, C, D, continuous)
     if data is None:
         return result(math.inf, math.nan)
-    return result(*_continuous_norm(*data, tol))
+    try:
+        value, w_c = _continuous_norm(*data, tol)
+        if not continuous and _near_nyquist(A):
+            value, w_c = _both_orientations(A, B, C, D, value, w_c, tol)
+    except np.linalg.LinAlgError:  # σ̄ met a pole on the axis: unbounded on this realisation
+        return result(math.inf, math.nan)
+    return result(value, w_c)
+
+
+def _near_nyquist(A) -> bool:
+    """Has the discrete ``A`` a pole within :data:`_NEAR_NYQUIST` of ``z = −1``?"""
+    return bool(np.min(np.abs(np.linalg.eigvals(A) + 1.0)) < _NEAR_NYQUIST)
+
+
+def _both_orientations(A, B, C, D, value: float, w_c: float, tol: float):
+    """The larger of ``(value, w_c)`` and the norm of ``G(−z)`` (realisation
+    ``(−A, B, −C, D)``: the same norm, its frequency ``θ' = π − θ``, so ``w_c' = 1/w_c``
+    in the bilinear coordinates), with a warning when they disagree."""
+    rot = _stable_continuous(-A, B, -C, D, False)
+    v2, w2 = _continuous_norm(*rot, tol)
+    if not math.isclose(v2, value, rel_tol=_ORIENTATION_RTOL):
+        warnings.warn(
+            f"hinf_norm: a pole within {_NEAR_NYQUIST:g} of z = -1 and the two bilinear "
+            f"orientations disagree ({value:.9g} on G(z), {v2:.9g} on G(-z)): the "
+            f"realisation is too ill-conditioned for an exact norm; the larger is "
+            f"reported", RuntimeWarning, stacklevel=3)
+    if v2 > value:
+        return v2, (math.inf if w2 == 0 else 1.0 / w2)
+    return value, w_c
 
 
 def _stable_continuous(A, B, C, D, continuous: bool):
@@ -338,10 +377,21 @@ def hinf_norm_below(sys, gamma: float) -> tuple[bool, float]:
     if A.shape[0] == 0 or D.size == 0:
         d_norm = float(np.linalg.norm(D, 2)) if D.size else 0.0
         return d_norm < gamma, d_norm
-    data = _stable_continuous(A, B, C, D, is_continuous(ss))
+    continuous = is_continuous(ss)
+    data = _stable_continuous(A, B, C, D, continuous)
     if data is None:
         return False, math.inf
-    A, B, C, D, _ = data
+    try:
+        holds, top = _below(*data[:4], gamma)
+        if holds and not continuous and _near_nyquist(A):
+            holds, top = _below(*_stable_continuous(-A, B, -C, D, False)[:4], gamma)
+    except np.linalg.LinAlgError:  # as in hinf_norm
+        return False, math.inf
+    return holds, top
+
+
+def _below(A, B, C, D, gamma: float) -> tuple[bool, float]:
+    """:func:`hinf_norm_below` on a stable continuous realisation."""
     d_norm = float(np.linalg.norm(D, 2))  # σ̄ at ω = ∞ (at Nyquist for discrete time)
     if d_norm >= gamma:
         return False, d_norm

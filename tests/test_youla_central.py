@@ -295,3 +295,22 @@ def test_a_time_limit_stops_the_basis_growth_after_the_first_step_and_says_so():
 def test_a_bad_time_limit_names_the_option(bad):
     with pytest.raises(lg.ProblemError, match="time_limit"):
         hinfsyn_youla(unstable_nmp_plant(), 1, 1, time_limit=bad)
+
+
+def test_no_youla_norm_below_the_lmi_optimum_on_a_singular_tustin_draw():
+    """Draw 100450 (SISO, W2 none, Tustin): the Youla loop has poles within 4e-10 of
+    z = -1, which the bilinear map sends beyond 1e12. On G(z) alone the exact norm came
+    out 0.3966, below the LMI's certified lower end 0.4011 and below a dense grid's
+    0.40415 next to Nyquist; hinf_norm also computes G(-z) there and reports the larger.
+    The invariant: no verified controller beats the optimum."""
+    p = draw_problem(100450)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        d = hinfsyn_youla(p.plant, p.nmeas, p.ncon)
+        ref = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="lmi")
+    assert d.gamma >= (ref.gamma_opt - ref.gamma_opt_accuracy) * (1 - 1e-9)
+    CL = lft(p.plant, d.controller, p.nmeas, p.ncon)
+    nyquist = math.pi / p.plant.dt
+    w = np.concatenate([np.geomspace(1e-6, nyquist, 4001), nyquist - np.geomspace(1e-9, 1e-2, 4001)])
+    grid = np.linalg.norm(frequency_response(CL, w), 2, axis=(1, 2)).max()
+    assert grid <= d.gamma * (1 + 1e-6)
