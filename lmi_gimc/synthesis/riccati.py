@@ -713,7 +713,8 @@ def _next_gamma(lo: float, hi: float, lo_t, hi_t, history, feasible, gtol: float
         return max(hi / 1.02, lo + 0.5 * (hi - lo))
     r = _candidate(lo_t, hi_t, history, feasible)
     if lo_t is None:
-        return max(0.95 * r, 0.25 * hi, lo) if r is not None and r < hi else _bisect(lo, hi)
+        g = max(0.95 * r, 0.25 * hi) if r is not None and r < hi else lo
+        return g if g > lo else _bisect(lo, hi)  # γ ≤ lo is known to fail
     if stalled or r is None or not (lo <= r <= hi):
         return _bisect(lo, hi)
     return min(max(r, lo + push), hi - push)
