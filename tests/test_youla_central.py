@@ -14,6 +14,7 @@ from __future__ import annotations
 import importlib.util
 import math
 import warnings
+from pathlib import Path
 
 import control as ct
 import numpy as np
@@ -38,6 +39,7 @@ requires_slycot = pytest.mark.skipif(importlib.util.find_spec("slycot") is None,
 
 # The acceptance gap of the defaults: within 1 % of the optimum over all controllers.
 GAP = 0.01
+ROOT = Path(__file__).resolve().parents[1]
 # Exact norms are certified to 2e-10 (hinf_norm); LMI gamma_opt carries its own stated
 # accuracy. A Youla design "below the optimum" by more than this is an error.
 BELOW = 1e-6
@@ -314,3 +316,20 @@ def test_no_youla_norm_below_the_lmi_optimum_on_a_singular_tustin_draw():
     w = np.concatenate([np.geomspace(1e-6, nyquist, 4001), nyquist - np.geomspace(1e-9, 1e-2, 4001)])
     grid = np.linalg.norm(frequency_response(CL, w), 2, axis=(1, 2)).max()
     assert grid <= d.gamma * (1 + 1e-6)
+
+
+def test_a_step_whose_grid_bound_leaves_nothing_to_gain_is_not_refined():
+    """SP 3.8 (2x2): the second basis step's first grid bound already lies within
+    FUTILE_SHARE·basis_tol of the first step's exact norm, and a grid bound is a lower
+    bound over its basis, so the growth stops there without refining that grid."""
+    from lmi_gimc.synthesis.youla import DEFAULT_BASIS_TOL, FUTILE_SHARE
+
+    problem = lg.load_problem(ROOT / "problems" / "sp_example_3_8_mimo.toml")
+    d = lg.design_problem(problem, method="youla").design
+    search = d.info["basis_search"]
+    assert len(search.sizes) == 2 and "leaves less than" in search.stop_reason
+    assert search.grid_bounds[1] >= search.gammas[0] * (1 - FUTILE_SHARE * DEFAULT_BASIS_TOL)
+    # the delivered design is the better of the two verified steps
+    assert d.gamma == pytest.approx(min(search.gammas), rel=1e-9)
+    ref = lg.design_problem(problem, method="lmi").design
+    assert d.gamma <= ref.gamma_opt * (1 + GAP)

@@ -172,6 +172,11 @@ DEFAULT_BASIS_TOL = 5e-3
 MAX_VARIABLES = 250
 #: Default seconds for the growth of an automatic basis (``time_limit``).
 DEFAULT_TIME_LIMIT = 20.0
+#: A basis step stops refining its grid once its grid bound (a lower bound over the
+#: basis) leaves less than this share of ``basis_tol`` to gain over the last step.
+FUTILE_SHARE = 0.1
+#: The stop reason of such a step.
+FUTILE = "grid bound: no improvement possible"
 #: Ratio between successive extension poles above the fastest problem pole.
 EXTENSION_RATIO = 3.0
 #: Relative regularisation of the central H2 design of a singular plant.
@@ -1667,9 +1672,11 @@ def _peak_points(w_peak: float, top: float) -> np.ndarray:
     return p[p <= top]
 
 
-def _solve_on_basis(ctx: _Context, basis: Basis, grid: np.ndarray) -> _Step:
+def _solve_on_basis(ctx: _Context, basis: Basis, grid: np.ndarray,
+                    futile_above: float = math.inf) -> _Step:
     """The SOCP over ``basis``, its grid refined until the exact norm is within ``tol``
-    of the grid bound (or ``max_iter`` solves).
+    of the grid bound (or ``max_iter`` solves, or a grid bound of at least
+    ``futile_above``: no design over the basis can then do better, refined or not).
 
     Each solve is checked first on the dense grid (σ̄ of the affine closed loop, cheap);
     only a solution that passes there is realised and verified exactly, and a miss of the
@@ -1699,6 +1706,9 @@ def _solve_on_basis(ctx: _Context, basis: Basis, grid: np.ndarray) -> _Step:
         history.append({"iteration": it, "grid_size": int(grid.size),
                         "grid_bound": float(sol.beta), "dense_max": float(sig.max()),
                         "status": sol.status})
+        if sol.beta >= futile_above:
+            reason = FUTILE
+            break
         pts = ctx.dense[_local_maxima(sig, level, 10)]
         if not pts.size:
             step = _step_of(ctx, basis, pending, history)
@@ -1905,7 +1915,8 @@ def _grow(ctx: _Context, kind: str, basis_tol: float, grid: np.ndarray,
         if reason:
             break
         t_step = time.perf_counter()
-        step = _solve_on_basis(ctx, basis, grid)
+        futile = math.inf if best is None else previous * (1 - FUTILE_SHARE * basis_tol)
+        step = _solve_on_basis(ctx, basis, grid, futile)
         last = time.perf_counter() - t_step
         sizes.append(basis.n_functions)
         gammas.append(step.gamma)
@@ -1915,9 +1926,7 @@ def _grow(ctx: _Context, kind: str, basis_tol: float, grid: np.ndarray,
         if best is None or step.gamma < best.gamma:
             best = step
         if not improved:
-            reason = (f"the exact norm improved by less than {basis_tol:g} (relative) "
-                      f"from {sizes[-2] if len(sizes) > 1 else 'the central controller'}"
-                      f"{' functions' if len(sizes) > 1 else ''} to {sizes[-1]} functions")
+            reason = _no_improvement(sizes, basis_tol, step.stop_reason == FUTILE)
             break
         previous = step.gamma
     if reason.startswith("time limit"):
@@ -1932,6 +1941,16 @@ def _grow(ctx: _Context, kind: str, basis_tol: float, grid: np.ndarray,
                          tuple(sizes), tuple(gammas), tuple(bounds), central, reason,
                          basis_tol)
     return best, search
+
+
+def _no_improvement(sizes: list[int], basis_tol: float, futile: bool) -> str:
+    """The stop reason of a growth whose last step did not improve enough."""
+    before = f"{sizes[-2]} functions" if len(sizes) > 1 else "the central controller"
+    if futile:
+        return (f"the grid bound of {sizes[-1]} functions leaves less than "
+                f"{FUTILE_SHARE * basis_tol:g} (relative) to gain over {before}")
+    return (f"the exact norm improved by less than {basis_tol:g} (relative) from {before} "
+            f"to {sizes[-1]} functions")
 
 
 def _zero_step(ctx: _Context, step: _Step) -> _Step:
