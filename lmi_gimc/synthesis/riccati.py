@@ -25,11 +25,12 @@ loop ``lft(P, K)``; ``m1 = dim w``, ``m2 = dim u``, ``p1 = dim z``, ``p2 = dim y
    the stable modes the equation cannot see (e.g. the slow pole of a performance weight
    in the filter equation), so their near-axis Hamiltonian eigenvalues cannot corrupt
    the decision.
-5. *γ search*: a safeguarded secant iteration on the margins of the test (``1 − ρ/γ²``,
-   the smallest singular values of the Riccati bases, the squared axis distances: each
-   tends to zero linearly at its own boundary), bracketed by γ that failed and γ that
-   passed, with bisection when it stalls, until ``hi − lo ≤ gtol·hi``. ``gamma_opt`` is
-   the smallest γ that passed, ``gamma_opt_accuracy = hi − lo``.
+5. *γ search*: a safeguarded secant or inverse quadratic iteration on the margins of the
+   test (``1 − ρ/γ²``, the smallest singular values of the Riccati bases, the squared
+   axis distances: each tends to zero linearly at its own boundary), bracketed by γ that
+   failed and γ that passed, with bisection when it stalls, until
+   ``hi − lo ≤ gtol·hi``. ``gamma_opt`` is the smallest γ that passed,
+   ``gamma_opt_accuracy = hi − lo``.
 6. *Controller*: the central controller at ``(1 + backoff)·γ_opt``, verified by the exact
    norm of the closed loop. A γ at which a central controller is built and verified is
    feasible whatever the test said: a delivered norm below the bracket widens the stated
@@ -662,6 +663,20 @@ def _secant(a: _Test, b: _Test, key: str) -> float | None:
     return b.gamma - mb * (a.gamma - b.gamma) / (ma - mb)
 
 
+def _inverse_quadratic(tests: list[_Test], key: str) -> float | None:
+    """γ where the quadratic through three ``(margin, γ)`` points meets margin 0 (None if
+    two margins coincide)."""
+    m = [t.margins[key] for t in tests]
+    g = [t.gamma for t in tests]
+    if len(set(m)) < 3 or not all(math.isfinite(v) for v in m):
+        return None
+    r = 0.0
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        r += g[i] * m[j] * m[k] / ((m[i] - m[j]) * (m[i] - m[k]))
+    return r
+
+
 def _feasible_side_root(feasible: list[_Test]) -> float | None:
     """Largest root of the margins extrapolated from the two lowest feasible tests: the
     first boundary met when γ decreases."""
@@ -685,12 +700,15 @@ def _bisect(lo: float, hi: float) -> float:
 
 def _candidate(lo_t: _Test | None, hi_t: _Test, history: list[_Test],
                feasible: list[_Test]) -> float | None:
-    """Where the failed condition's margin crosses zero: the secant through the last two
-    tests that measure it, else regula falsi on the bracket, else the feasible side."""
+    """Where the failed condition's margin crosses zero: inverse quadratic interpolation
+    through the last three tests that measure it, else the secant through the last two,
+    else regula falsi on the bracket, else the feasible side."""
     key = lo_t.failed if lo_t is not None else ""
     if key and key in lo_t.margins and key in hi_t.margins:
-        last = [t for t in history if key in t.margins][-2:]
-        r = _secant(last[0], last[1], key) if len(last) == 2 else None
+        last = [t for t in history if key in t.margins][-3:]
+        r = _inverse_quadratic(last, key) if len(last) == 3 else None
+        if r is None or not lo_t.gamma < r < hi_t.gamma:
+            r = _secant(last[-2], last[-1], key) if len(last) >= 2 else None
         if r is not None and lo_t.gamma < r < hi_t.gamma:
             return r
         m_lo, m_hi = min(lo_t.margins[key], 0.0), max(hi_t.margins[key], 0.0)
