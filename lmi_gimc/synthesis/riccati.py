@@ -731,7 +731,9 @@ def _next_gamma(lo: float, hi: float, lo_t, hi_t, history, feasible, gtol: float
         return max(hi / 1.02, lo + 0.5 * (hi - lo))
     r = _candidate(lo_t, hi_t, history, feasible)
     if lo_t is None:
-        g = max(0.95 * r, 0.25 * hi) if r is not None and r < hi else lo
+        # each pass in a row at least squares the step: 0.8, 0.64, 0.41, then 0.25·hi
+        step = max(0.8 ** (2 ** max(len(feasible) - 2, 0)), 0.25)
+        g = max(min(0.95 * r, step * hi), 0.25 * hi) if r is not None and r < hi else lo
         return g if g > lo else _bisect(lo, hi)  # γ ≤ lo is known to fail
     if stalled or r is None or not (lo <= r <= hi):
         return _bisect(lo, hi)
