@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/stress.py N SEED [--jobs 2] [--timeout 60] [--methods ...]
                                        [--out benchmarks/STRESS.md] [--raw FILE.jsonl]
+    python benchmarks/stress.py N SEED --reclassify FILE.jsonl[.gz] [--out ...]
 
 Draws ``N`` problems from :func:`lmi_gimc.population.draw_population` (``N``, ``SEED``),
 runs every method on each in a worker process with a time limit (slycot only on the
@@ -23,6 +24,12 @@ markdown report (``--out``). A method's result on a problem is
   stabilisable or not detectable; slycot's refusals are counted as refusals too);
 * **timed out** past ``--timeout`` seconds (the worker is killed and replaced).
 
+The Youla design (no γ_opt over all controllers) is judged by its *gap*: its verified exact
+norm over the reference, minus 1; on a draw without a reference (a singular draw, where
+Riccati refuses and slycot is not run) over the LMI's γ_opt, the infimum; draws more than
+1 % above are listed. ``--reclassify`` judges an earlier ``--raw`` file again without
+running anything.
+
 The delivered controller of every method is verified the same way
 (:func:`lmi_gimc.verify_controller`: closed-loop eigenvalues and the exact H∞ norm).
 """
@@ -31,6 +38,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as _dt
+import gzip
 import json
 import math
 import multiprocessing as mp
@@ -220,6 +228,18 @@ def _lower_bound(seed: int) -> float:
     return float(gamma_lower_bound(p.plant, p.nmeas, p.ncon)["bound"])
 
 
+def _youla_base(res: dict, ref, best: float):
+    """What the Youla design's exact norm is measured against: the consensus reference;
+    on a draw without one (a singular draw: no Riccati, no slycot) the LMI's γ_opt, the
+    only infimum computed there; else the best verified norm (None if none)."""
+    if ref is not None:
+        return ref
+    lmi = res.get("lmi", {})
+    if _ok(lmi) and math.isfinite(lmi.get("gamma_opt") or math.nan):
+        return lmi["gamma_opt"]
+    return best if math.isfinite(best) else None
+
+
 def classify(res: dict, lower: float) -> dict:
     """Per method: the verdicts of the module docstring, and the reference used."""
     verified = [r["gamma"] for r in res.values()
@@ -240,9 +260,10 @@ def classify(res: dict, lower: float) -> dict:
                     err = abs(g - ref)
                     v["error_rel"] = err / ref if ref > 0 else err
                     v["inaccurate"] = bool(err > acc * (1 + 1e-9) or err > REL_TOL * ref)
-            elif ref is not None or math.isfinite(best):
-                base = ref if ref is not None else best
-                v["gap"] = r["gamma"] / base - 1 if base > 0 else math.inf
+            else:
+                base = _youla_base(res, ref, best)
+                if base is not None:
+                    v["gap"] = r["gamma"] / base - 1 if base > 0 else math.inf
             if not r.get("stable"):
                 v["status"] = "unstable"
         verdicts[m] = v
@@ -401,6 +422,21 @@ def _population_lines(problems) -> list[str]:
             f"; states {min(states)}–{max(states)} (median {statistics.median(states):g})."]
 
 
+def _youla_flagged(problems) -> list[str]:
+    """The draws where the Youla design ends more than 1 % above its reference."""
+    far = [(pr["verdicts"]["youla"]["gap"], pr) for pr in problems
+           if pr["verdicts"].get("youla", {}).get("gap", 0.0) > 0.01]
+    if not far:
+        return []
+    rows = ["", "| seed | problem | Youla exact norm | reference | gap |", "|---|---|---|---|---|"]
+    for gap, pr in sorted(far, key=lambda x: -x[0]):
+        y = pr["results"]["youla"]
+        base = _youla_base(pr["results"], pr["reference"], pr["best_verified"])
+        rows.append(f"| {pr['seed']} | {pr['name']} | {y['gamma']:.7g} | {base:.7g} | "
+                    f"{gap:+.2%} |")
+    return rows
+
+
 def write_report(args, problems, methods, elapsed: float) -> str:
     lines = _header(args, elapsed)
     lines += ["## Population", ""] + _population_lines(problems) + [""]
@@ -430,7 +466,7 @@ def write_report(args, problems, methods, elapsed: float) -> str:
             within = sum(g <= 0.01 for g in gaps)
             lines += ["", f"Youla: delivered exact norm over the reference − 1 on "
                       f"{len(gaps)} problems: {_quantiles(gaps)}; within 1 %: {within} "
-                      f"({100 * within / len(gaps):.1f} %)."]
+                      f"({100 * within / len(gaps):.1f} %)."] + _youla_flagged(problems)
     lines += ["", "## Speed against slycot (same problem, same run)", ""]
     lines += _speed_lines(problems, methods) or ["slycot not run."]
     lines += ["", "## Problems with a wrong, inaccurate, failed, unstable or timed-out "
@@ -451,6 +487,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "STRESS.md"),
                     help="markdown report (default benchmarks/STRESS.md)")
     ap.add_argument("--raw", default=None, help="also write every result as JSON lines")
+    ap.add_argument("--reclassify", default=None, metavar="RAW",
+                    help="judge the results of an earlier --raw file again (no runs) and "
+                         "write the report")
     args = ap.parse_args(argv)
     methods = [m for m in args.methods.split(",") if m]
     unknown = set(methods) - set(METHODS)
@@ -458,7 +497,24 @@ def main(argv=None) -> int:
         ap.error(f"bad arguments (unknown methods: {sorted(unknown)})")
     if "slycot" in methods and not _installed("slycot"):
         methods.remove("slycot")
+    if args.reclassify:
+        return _reclassify(args, methods)
     return _campaign(args, methods)
+
+
+def _reclassify(args, methods) -> int:
+    """The report of an earlier ``--raw`` file, every verdict computed again."""
+    opener = gzip.open if args.reclassify.endswith(".gz") else open
+    with opener(args.reclassify, "rt") as fh:
+        problems = [json.loads(line) for line in fh]
+    for pr in problems:
+        pr.update(classify(pr["results"], pr["lower"]))
+    text = write_report(args, problems, methods, math.nan)
+    text = text.replace(" at commit ", f" (re-judged from {Path(args.reclassify).name}) at "
+                        "commit ", 1)
+    Path(args.out).write_text(text)
+    print(text)
+    return 0
 
 
 def _campaign(args, methods) -> int:

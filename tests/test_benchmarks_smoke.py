@@ -90,3 +90,41 @@ def test_stress_campaign_runs_and_classifies(tmp_path):
         v = r["verdicts"]["riccati"]
         assert v["status"] in ("ok", "refused")
         assert not v["wrong"]
+    # the same raw results judged again give the same verdict table
+    again = tmp_path / "again.md"
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "stress.py"), "6", "0", "--methods",
+         "riccati", "--reclassify", str(raw), "--out", str(again)],
+        capture_output=True, text=True, timeout=300, cwd=str(ROOT))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    redone = again.read_text(encoding="utf-8")
+    assert "re-judged from raw.jsonl" in redone
+
+    def table(t):
+        return t.split("## Verdicts per method")[1].split("##")[0]
+
+    assert table(redone) == table(text)
+
+
+def _stress_module():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("stress", ROOT / "benchmarks" / "stress.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_youla_gap_on_a_singular_draw_is_measured_against_the_lmi_infimum():
+    """No consensus reference on a singular draw (no Riccati, no slycot): the Youla norm
+    is measured against the LMI's γ_opt, not against the best verified norm (its own)."""
+    stress = _stress_module()
+    res = {"lmi": {"status": "ok", "gamma_opt": 0.5, "accuracy": 1e-6, "gamma": 1.06,
+                   "stable": True},
+           "youla": {"status": "ok", "gamma_opt": 0.84, "accuracy": 0.01, "gamma": 0.85,
+                     "stable": True},
+           "riccati": {"status": "error", "refusal": True}}
+    out = stress.classify(res, 0.0)
+    assert out["reference"] is None and out["best_verified"] == 0.85
+    assert out["verdicts"]["youla"]["gap"] == pytest.approx(0.85 / 0.5 - 1)
+    assert not out["verdicts"]["lmi"]["wrong"]
