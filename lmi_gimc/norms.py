@@ -39,7 +39,7 @@ _SCREEN_KEEP = 48  # screened candidates evaluated exactly
 #: the norm is then also computed on G(−z) (module docstring).
 _NEAR_NYQUIST = 1e-3
 #: Relative disagreement of the two orientations that is reported as a warning.
-_ORIENTATION_RTOL = 1e-6
+_ORIENTATION_RTOL = 1e-4
 
 
 def sigma_max(A, B, C, D, omega) -> np.ndarray:
@@ -382,21 +382,29 @@ def hinf_norm_below(sys, gamma: float) -> tuple[bool, float]:
     if data is None:
         return False, math.inf
     try:
-        holds, top = _below(*data[:4], gamma)
+        holds, top = _below(*data, gamma)
         if holds and not continuous and _near_nyquist(A):
-            holds, top = _below(*_stable_continuous(-A, B, -C, D, False)[:4], gamma)
+            holds, top = _below(*_stable_continuous(-A, B, -C, D, False), gamma)
     except np.linalg.LinAlgError:  # as in hinf_norm
         return False, math.inf
     return holds, top
 
 
-def _below(A, B, C, D, gamma: float) -> tuple[bool, float]:
-    """:func:`hinf_norm_below` on a stable continuous realisation."""
+def _below(A, B, C, D, lam, gamma: float) -> tuple[bool, float]:
+    """:func:`hinf_norm_below` on a stable continuous realisation with eigenvalues
+    ``lam``: :func:`hinf_norm`'s start, then σ̄ at the crossings of γ and between them."""
     d_norm = float(np.linalg.norm(D, 2))  # σ̄ at ω = ∞ (at Nyquist for discrete time)
     if d_norm >= gamma:
         return False, d_norm
     A, B, C = _balanced(A, B, C)
+
+    def smax(w):
+        return sigma_max(A, B, C, D, w)
+
     w = _imaginary_eigs(A, B, C, D, gamma)
-    pts = np.concatenate([[0.0], w, 0.5 * (w[:-1] + w[1:])])
-    top = float(np.max(sigma_max(A, B, C, D, pts)))
+    # also at the pole magnitudes: a peak barely above γ next to ω = 0 on an
+    # ill-conditioned loop has crossings that the pencil does not resolve (docs/norms.md)
+    poles = np.abs(lam[np.isfinite(lam)])
+    pts = np.concatenate([[0.0], w, 0.5 * (w[:-1] + w[1:]), poles, np.abs(lam.imag)])
+    top = float(np.max(smax(pts)))
     return (True, top) if top < gamma else (False, top)

@@ -374,3 +374,28 @@ def test_norm_below_agrees_with_the_exact_norm(seed):
 def test_norm_below_of_an_unstable_system_is_false():
     holds, attained = hinf_norm_below(ct.tf([1], [1, -1]), 1e6)
     assert not holds and attained == math.inf
+
+
+def test_norm_below_sees_a_peak_next_to_zero_on_an_ill_conditioned_loop():
+    """The Riccati loops of population draw 100142 (3x3, ZOH, cond A = 2.8e17 after the
+    bilinear map): the central controllers at these levels give loop norms just above
+    them, peaking at ω = 4.2e-7 next to 0 in the bilinear coordinates, where the pencil
+    at γ resolves no crossing. The bound test must not say "below" there."""
+    import warnings
+
+    import lmi_gimc as lg
+    from lmi_gimc.population import draw_problem
+
+    p = draw_problem(100142)
+    for level in (0.79764, 0.797641):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            try:
+                d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati", gamma=level)
+                K = d.controller
+            except lg.VerificationError:
+                continue  # its norm is above the level: nothing to decide here
+        CL = lg.lft(p.plant, K, p.nmeas, p.ncon)
+        norm = hinf_norm(CL)
+        holds, attained = hinf_norm_below(CL, norm * (1 - 1e-7))
+        assert not holds and attained >= norm * (1 - 1e-7)

@@ -17,6 +17,7 @@ MIMO, ZOH and Tustin discretisations, singular W2-empty variants):
 
 from __future__ import annotations
 
+import importlib.util
 import math
 
 import control as ct
@@ -176,3 +177,23 @@ def test_biproper_plant_without_w2_gets_a_controller(seed, upper):
     lower = gamma_lower_bound(p.plant, p.nmeas, p.ncon)["bound"]
     assert d.gamma_opt - d.gamma_opt_accuracy <= upper * (1 + SLACK)
     assert d.gamma_opt + d.gamma_opt_accuracy >= lower * (1 - SLACK)
+
+
+@pytest.mark.skipif(importlib.util.find_spec("slycot") is None,
+                    reason="slycot (control.hinfsyn) not installed")
+def test_the_stated_accuracy_covers_sb10ad_where_a_sure_pass_is_wrong():
+    """Draw 100142 (3x3, ZOH): the search's last pass, at γ_opt(1 + 1.3e-7), looks sure,
+    but the central controllers near it all give loop norms above 0.7976404 and SB10AD's
+    verified controller sits at 0.7976402: passes below the probe's level are no upper
+    bound, so the stated bracket reaches SB10AD's value."""
+    from lmi_gimc.bilinear import bilinear_to_continuous, bilinear_to_discrete
+
+    p = draw_problem(100142)
+    d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati")
+    # SB10AD on the bilinear continuous equivalent, as benchmarks/stress.py runs it (on
+    # the discrete plant itself it runs for minutes)
+    K, _, gam, _ = ct.hinfsyn(bilinear_to_continuous(p.plant), p.nmeas, p.ncon)
+    K = bilinear_to_discrete(K, p.plant.dt)
+    v = lg.verify_controller(p.plant, K, p.nmeas, p.ncon)
+    assert v["stable"]
+    assert d.gamma_opt + d.gamma_opt_accuracy >= min(gam, v["gamma"]) * (1 - 1e-9)

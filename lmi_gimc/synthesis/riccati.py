@@ -1321,14 +1321,15 @@ def _bracket(P, nmeas: int, ncon: int, nrm: _Normalized, search: _Search,
     than its margins (rounding in the bilinear map, balancing, normalisation), and the
     lower end then moves below it by twice that offset. When the probe's controller
     misses its own level by a relative δ, passes of the test within δ above γ_opt are
-    not taken as upper bounds."""
+    not taken as upper bounds, nor are any below the probe's level."""
     level = search.gamma_opt * (1.0 + PROBE_STEP)
     probe = _probe(P, nmeas, ncon, nrm, level, search.lower)
     verified = min(delivered_norm, probe)
-    # the probe's miss of its own level is the scale of rounding in the test: passes
-    # closer than that above γ_opt are no evidence of feasibility
+    # passes below the probe's level, or closer above γ_opt than the probe's miss of its
+    # own level (the scale of rounding in the test), are no evidence of feasibility: next
+    # to γ_opt a pass that looks sure can be wrong (docs/riccati.md, draw 100142)
     miss = max(probe / level - 1.0, 0.0) if math.isfinite(probe) else 0.0
-    pass_floor = search.gamma_opt * (1.0 + miss)
+    pass_floor = max(search.gamma_opt * (1.0 + miss), level)
     upper = min(search.upper if search.upper >= pass_floor else math.inf, verified)
     search = _certify(nrm, replace(search, upper=upper), gtol, 0.1, pass_floor=pass_floor)
     if verified < search.lower * (1.0 - 1e-9):
