@@ -819,11 +819,12 @@ def _certify(nrm: _Normalized, search: _Search, gtol: float, reach: float,
     """Widen the bracket to outcomes beyond rounding: tests at ``γ_opt(1 ∓ δ)``, δ growing
     tenfold from ``10·gtol`` up to ``reach``, until a sure failure below and a sure pass
     (or a verified norm, already in ``search.upper``) above; tests are made only where
-    the search's own ends are uncertain. Below, δ starts at ``skip``, if larger; a pass
-    below ``pass_floor`` is not taken as an upper bound."""
+    the search's own ends are uncertain. Below, δ starts at ``skip``, if larger; above,
+    at ``pass_floor`` (a pass below it is not taken as an upper bound)."""
     g0, lower, upper, extra = search.gamma_opt, search.lower, search.upper, 0
     for sign in (-1.0, 1.0):
-        delta = max(10.0 * gtol, skip if sign < 0 else 0.0)
+        # above, a pass below pass_floor would not count: start at it
+        delta = max(10.0 * gtol, skip if sign < 0 else pass_floor / g0 - 1.0)
         while delta <= reach and (g0 - lower if sign < 0 else upper - g0) > delta * g0:
             t = _test(nrm, g0 * (1.0 + sign * delta))
             extra += 1
