@@ -1706,9 +1706,6 @@ def _solve_on_basis(ctx: _Context, basis: Basis, grid: np.ndarray,
         history.append({"iteration": it, "grid_size": int(grid.size),
                         "grid_bound": float(sol.beta), "dense_max": float(sig.max()),
                         "status": sol.status})
-        if sol.beta >= futile_above:
-            reason = FUTILE
-            break
         pts = ctx.dense[_local_maxima(sig, level, 10)]
         if not pts.size:
             step = _step_of(ctx, basis, pending, history)
@@ -1716,6 +1713,9 @@ def _solve_on_basis(ctx: _Context, basis: Basis, grid: np.ndarray,
                 step.converged, step.stop_reason = True, "converged"
                 break
             pts = _peak_points(history[-1]["peak_frequency"], ctx.top)
+        if sol.beta >= futile_above:  # refining cannot make this basis worth it
+            reason = FUTILE
+            break
         grown = _merge(grid, pts)
         if grown.size == grid.size and hf_ok:
             reason = "no new grid point (peak already on the grid)"
