@@ -392,7 +392,8 @@ def hinf_norm_below(sys, gamma: float) -> tuple[bool, float]:
 
 def _below(A, B, C, D, lam, gamma: float) -> tuple[bool, float]:
     """:func:`hinf_norm_below` on a stable continuous realisation with eigenvalues
-    ``lam``: :func:`hinf_norm`'s start, then σ̄ at the crossings of γ and between them."""
+    ``lam``: σ̄ at ω = 0, at the crossings of γ and between them, and at the pole
+    magnitudes and frequencies."""
     d_norm = float(np.linalg.norm(D, 2))  # σ̄ at ω = ∞ (at Nyquist for discrete time)
     if d_norm >= gamma:
         return False, d_norm
