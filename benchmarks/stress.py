@@ -263,6 +263,7 @@ def classify(res: dict, lower: float) -> dict:
             else:
                 base = _youla_base(res, ref, best)
                 if base is not None:
+                    v["base"] = base
                     v["gap"] = r["gamma"] / base - 1 if base > 0 else math.inf
             if not r.get("stable"):
                 v["status"] = "unstable"
@@ -430,8 +431,7 @@ def _youla_flagged(problems) -> list[str]:
         return []
     rows = ["", "| seed | problem | Youla exact norm | reference | gap |", "|---|---|---|---|---|"]
     for gap, pr in sorted(far, key=lambda x: -x[0]):
-        y = pr["results"]["youla"]
-        base = _youla_base(pr["results"], pr["reference"], pr["best_verified"])
+        y, base = pr["results"]["youla"], pr["verdicts"]["youla"]["base"]
         rows.append(f"| {pr['seed']} | {pr['name']} | {y['gamma']:.7g} | {base:.7g} | "
                     f"{gap:+.2%} |")
     return rows

@@ -313,29 +313,40 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
         return result(0.0, 0.0)
     if A.shape[0] == 0:
         return result(float(np.linalg.norm(D, 2)), 0.0)
-    data = _stable_continuous(A, B, C, D, continuous)
-    if data is None:
+    forms = _continuous_forms(A, B, C, D, continuous)
+    if not forms:
         return result(math.inf, math.nan)
     try:
-        value, w_c = _continuous_norm(*data, tol)
-        if not continuous and _near_nyquist(A):
-            value, w_c = _both_orientations(A, B, C, D, value, w_c, tol)
+        norms = [_continuous_norm(*f, tol) for f in forms]
     except np.linalg.LinAlgError:  # σ̄ met a pole on the axis: unbounded on this realisation
         return result(math.inf, math.nan)
-    return result(value, w_c)
+    return result(*_larger_orientation(norms))
 
 
-def _near_nyquist(A) -> bool:
-    """Has the discrete ``A`` a pole within :data:`_NEAR_NYQUIST` of ``z = −1``?"""
-    return bool(np.min(np.abs(np.linalg.eigvals(A) + 1.0)) < _NEAR_NYQUIST)
+def _continuous_forms(A, B, C, D, continuous: bool) -> list[tuple]:
+    """``(A, B, C, D, eigenvalues)`` of the continuous realisations the norm is decided on:
+    none if the system is unstable (decided on the realisation as given, as
+    :func:`lmi_gimc.systems.is_stable` does); the bilinear equivalent of a discrete one,
+    and of ``G(−z)`` (realisation ``(−A, B, −C, D)``, the same norm) too when a pole lies
+    within :data:`_NEAR_NYQUIST` of ``z = −1``."""
+    lam = np.linalg.eigvals(A)
+    if (np.max(lam.real) >= 0) if continuous else (np.max(np.abs(lam)) >= 1):
+        return []
+    if continuous:
+        return [(A, B, C, D, lam)]
+    mapped = [_to_continuous(A, B, C, D)]
+    if np.min(np.abs(lam + 1.0)) < _NEAR_NYQUIST:
+        mapped.append(_to_continuous(-A, B, -C, D))
+    return [(*m, np.linalg.eigvals(m[0])) for m in mapped]
 
 
-def _both_orientations(A, B, C, D, value: float, w_c: float, tol: float):
-    """The larger of ``(value, w_c)`` and the norm of ``G(−z)`` (realisation
-    ``(−A, B, −C, D)``: the same norm, its frequency ``θ' = π − θ``, so ``w_c' = 1/w_c``
-    in the bilinear coordinates), with a warning when they disagree."""
-    rot = _stable_continuous(-A, B, -C, D, False)
-    v2, w2 = _continuous_norm(*rot, tol)
+def _larger_orientation(norms: list[tuple[float, float]]) -> tuple[float, float]:
+    """The larger ``(value, w_c)`` of the forms of :func:`_continuous_forms` (the second's
+    frequency ``θ' = π − θ`` is ``w_c' = 1/w_c`` in the bilinear coordinates), with a
+    warning when the two orientations disagree."""
+    if len(norms) == 1:
+        return norms[0]
+    (value, w_c), (v2, w2) = norms
     if not math.isclose(v2, value, rel_tol=_ORIENTATION_RTOL):
         warnings.warn(
             f"hinf_norm: a pole within {_NEAR_NYQUIST:g} of z = -1 and the two bilinear "
@@ -345,19 +356,6 @@ def _both_orientations(A, B, C, D, value: float, w_c: float, tol: float):
     if v2 > value:
         return v2, (math.inf if w2 == 0 else 1.0 / w2)
     return value, w_c
-
-
-def _stable_continuous(A, B, C, D, continuous: bool):
-    """``(A, B, C, D, eigenvalues)`` of the continuous equivalent of a realisation with
-    states, or None if it is unstable (decided on the realisation as given, as
-    :func:`lmi_gimc.systems.is_stable` does)."""
-    lam = np.linalg.eigvals(A)
-    if (np.max(lam.real) >= 0) if continuous else (np.max(np.abs(lam)) >= 1):
-        return None
-    if continuous:
-        return A, B, C, D, lam
-    A, B, C, D = _to_continuous(A, B, C, D)
-    return A, B, C, D, np.linalg.eigvals(A)
 
 
 def hinf_norm_below(sys, gamma: float) -> tuple[bool, float]:
@@ -377,17 +375,19 @@ def hinf_norm_below(sys, gamma: float) -> tuple[bool, float]:
     if A.shape[0] == 0 or D.size == 0:
         d_norm = float(np.linalg.norm(D, 2)) if D.size else 0.0
         return d_norm < gamma, d_norm
-    continuous = is_continuous(ss)
-    data = _stable_continuous(A, B, C, D, continuous)
-    if data is None:
+    forms = _continuous_forms(A, B, C, D, is_continuous(ss))
+    if not forms:
         return False, math.inf
+    top = 0.0
     try:
-        holds, top = _below(*data, gamma)
-        if holds and not continuous and _near_nyquist(A):
-            holds, top = _below(*_stable_continuous(-A, B, -C, D, False), gamma)
+        for f in forms:  # the bound holds only if it holds on every orientation
+            holds, attained = _below(*f, gamma)
+            top = max(top, attained)
+            if not holds:
+                return False, top
     except np.linalg.LinAlgError:  # as in hinf_norm
         return False, math.inf
-    return holds, top
+    return True, top
 
 
 def _below(A, B, C, D, lam, gamma: float) -> tuple[bool, float]:
