@@ -5,7 +5,11 @@ spent in passes after the first that moved γ_opt by less than 1e-5 relative), t
 stage (the rest of the synthesis time), the verification, and the Riccati design's time and
 γ_opt beside it.
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/lmi_stages.py 12 16 24 32
+    OPENBLAS_NUM_THREADS=1 python benchmarks/lmi_stages.py [--interface ipm] 12 16 24 32
+
+``--interface`` is the LMI method's (``auto`` by default: the structured interior point
+from ``IPM_MIN_STATES`` states on, Clarabel below); the status column then counts the
+statuses of either solver.
 """
 
 from __future__ import annotations
@@ -36,10 +40,10 @@ def _passes(info) -> tuple[int, str, int, float, float]:
     return len(passes), text, its, solve, idle
 
 
-def stage_row(n: int, seed: int) -> str:
+def stage_row(n: int, seed: int, interface: str = "auto") -> str:
     P, ny, nu, _ = build_problem({"random": n, "seed": seed})
     t0 = time.perf_counter()
-    d = lg.hinfsyn(P, ny, nu, method="lmi")
+    d = lg.hinfsyn(P, ny, nu, method="lmi", interface=interface)
     t_lmi = time.perf_counter() - t0
     t0 = time.perf_counter()
     r = lg.hinfsyn(P, ny, nu, method="riccati")
@@ -47,18 +51,24 @@ def stage_row(n: int, seed: int) -> str:
     count, statuses, its, solve, idle = _passes(d.info)
     controller = d.info["synthesis_time"] - solve
     gap = abs(d.gamma_opt - r.gamma_opt) / r.gamma_opt
-    return (f"| {n} | {t_lmi:.2f} | {count} ({statuses}) | {its} | {solve:.2f} | {idle:.2f} | "
-            f"{controller:.2f} | {d.info['verify_time']:.3f} | {t_ric:.3f} | {gap:.1e} |")
+    return (f"| {n} | {d.info['interface']} | {t_lmi:.2f} | {count} ({statuses}) | {its} | "
+            f"{solve:.2f} | {idle:.2f} | {controller:.2f} | {d.info['verify_time']:.3f} | "
+            f"{t_ric:.3f} | {gap:.1e} | {d.gamma_opt_accuracy / d.gamma_opt:.1e} |")
 
 
 def main(argv) -> int:
+    interface = "auto"
+    if "--interface" in argv:
+        i = argv.index("--interface")
+        interface = argv[i + 1]
+        argv = argv[:i] + argv[i + 2:]
     sizes = [int(a) for a in argv] or [12, 16, 24]
-    print("| n | LMI total (s) | γ_opt passes (Clarabel status) | iterations | passes' solve "
-          "(s) | of which passes moving γ < 1e-5 (s) | controller stage (s) | verify (s) | "
-          "Riccati (s) | |γ_LMI − γ_Ric|/γ_Ric |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| n | interface | LMI total (s) | γ_opt passes (status) | iterations | passes' "
+          "solve (s) | of which passes moving γ < 1e-5 (s) | controller stage (s) | verify "
+          "(s) | Riccati (s) | |γ_LMI − γ_Ric|/γ_Ric | stated accuracy / γ_opt |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for n in sizes:
-        print(stage_row(n, seed=n), flush=True)
+        print(stage_row(n, seed=n, interface=interface), flush=True)
     return 0
 
 

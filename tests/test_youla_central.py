@@ -313,7 +313,8 @@ def test_no_youla_norm_below_the_lmi_optimum_on_a_singular_tustin_draw():
     assert d.gamma >= (ref.gamma_opt - ref.gamma_opt_accuracy) * (1 - 1e-9)
     CL = lft(p.plant, d.controller, p.nmeas, p.ncon)
     nyquist = math.pi / p.plant.dt
-    w = np.concatenate([np.geomspace(1e-6, nyquist, 4001), nyquist - np.geomspace(1e-9, 1e-2, 4001)])
+    w = np.concatenate([np.geomspace(1e-6, nyquist, 4001),
+                        nyquist - np.geomspace(1e-9, 1e-2, 4001)])
     grid = np.linalg.norm(frequency_response(CL, w), 2, axis=(1, 2)).max()
     assert grid <= d.gamma * (1 + 1e-6)
 

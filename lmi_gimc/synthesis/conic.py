@@ -98,6 +98,8 @@ INFEASIBLE = ("infeasible", "infeasible_inaccurate")
 
 #: name of the direct Clarabel interface in the ``solver`` slot of :func:`get_sdp`
 DIRECT_CLARABEL = "CLARABEL (direct)"
+#: the solver slot of the structured interior-point method (:mod:`.ipm`)
+STRUCTURED_IPM = "IPM (structured)"
 
 _INSTALL_HINTS = {
     "CLARABEL": "pip install clarabel",

@@ -32,10 +32,17 @@ existence conditions and state space formulas", Automatica 30 (1994) 1307–1317
 from __future__ import annotations
 
 from ..conic import DEFAULT_SOLVER, sdp_solvers
-from .synthesizer import LmiSynthesizer, clear_cache, compiled_lmi, hinfsyn_lmi
+from .synthesizer import (
+    IPM_MIN_STATES,
+    LmiSynthesizer,
+    clear_cache,
+    compiled_lmi,
+    hinfsyn_lmi,
+)
 
 __all__ = [
     "hinfsyn_lmi",
+    "IPM_MIN_STATES",
     "LmiSynthesizer",
     "compiled_lmi",
     "sdp_solvers",

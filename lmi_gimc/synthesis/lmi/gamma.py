@@ -16,9 +16,11 @@ import numpy as np
 
 from ...errors import InfeasibleError, SolverError
 from ...systems import PlantBlocks
+from .. import ipm
 from ..conic import (
     DIRECT_CLARABEL,
     SOLVED,
+    STRUCTURED_IPM,
     clarabel_retries,
     get_sdp,
     status_error,
@@ -80,6 +82,44 @@ def _gamma_blocks(st: Structure, LR: np.ndarray, LS: np.ndarray,
         C0[rR:, :rR] = H.T
         data.append((C0, Ck))
     return data, nvar
+
+
+def _gamma_structured(st: Structure, LR: np.ndarray, LS: np.ndarray, W: list[np.ndarray],
+                      eps: float) -> ipm.StructuredSDP:
+    """The congruent data of :func:`_gamma_blocks` in the structured form of
+    :mod:`lmi_gimc.synthesis.ipm` (same variables, same blocks, same order)."""
+    blocks: list[ipm.Block] = []
+    ws = iter(W)
+
+    def add(lmi: LmiData, group: int | None, L: np.ndarray | None):
+        if lmi.m == 0:
+            return
+        w = next(ws)
+        G0 = -lmi.Psi_c - strict_margin(eps, lmi.Psi_c, lmi.Psi_g) * np.eye(lmi.m)
+        terms = () if group is None else tuple(
+            ipm.Term(group, L.T @ K @ w, L.T @ N @ w, -c) for K, N, c in lmi.terms)
+        blocks.append(ipm.Block(w.T @ G0 @ w, terms, (-(w.T @ lmi.Psi_g @ w))[None]))
+
+    rR, rS = st.R.r, st.S.r
+    if rR:
+        add(st.R.lmi, 0, LR)
+    if rS:
+        add(st.S.lmi, 1, LS)
+    for lmi in st.R.extra + st.S.extra:
+        add(lmi, None, None)
+    mC = rR + rS
+    if mC:
+        w = next(ws)
+        H = st.R.U.T @ st.S.U if rR else np.zeros((0, rS))
+        C0 = np.zeros((mC, mC))
+        C0[:rR, rR:] = H
+        C0[rR:, :rR] = H.T
+        ER = np.hstack([LR.T, np.zeros((rR, rS))]) @ w
+        ES = np.hstack([np.zeros((rS, rR)), LS.T]) @ w
+        terms = tuple(t for t, r in ((ipm.Term(0, ER, ER, 0.5), rR),
+                                     (ipm.Term(1, ES, ES, 0.5), rS)) if r)
+        blocks.append(ipm.Block(w.T @ C0 @ w, terms, np.zeros((1, mC, mC))))
+    return ipm.StructuredSDP(((rR,), (rS,)), 1, tuple(blocks))
 
 
 def _congruent(data: list[tuple[np.ndarray, np.ndarray]],
@@ -175,9 +215,17 @@ def _gamma_pass(st: Structure, LR: np.ndarray, LS: np.ndarray, W: list[np.ndarra
         solved = [(G0 - margin * np.eye(G0.shape[0]), Gk) for G0, Gk in data]
     else:
         solved = [(G0 - M, Gk) for (G0, Gk), M in zip(data, margin, strict=True)]
-    sdp, cached = get_sdp(sizes, nvar, use_cache, solver)
-    res = sdp.solve(solved, solver, options, q)
-    res["cached"] = cached
+    if solver == STRUCTURED_IPM:
+        struct = _gamma_structured(st, LR, LS, W, eps)
+        struct = ipm.StructuredSDP(struct.shapes, struct.nscalar, tuple(
+            ipm.Block(G0, blk.terms, blk.scalars)
+            for blk, (G0, _) in zip(struct.blocks, solved, strict=True)))
+        res = ipm.solve(struct, unit_objective(nvar) if q is None else q)
+        res["cached"] = False
+    else:
+        sdp, cached = get_sdp(sizes, nvar, use_cache, solver)
+        res = sdp.solve(solved, solver, options, q)
+        res["cached"] = cached
     res["sizes"] = sizes
     res["data"] = data
     if res["x"] is not None:
@@ -335,10 +383,15 @@ def _acceptable(res: dict[str, Any]) -> bool:
 
 def _solve_pass(st: Structure, coords, eps: float, solver: str, options: dict,
                 use_cache: bool) -> dict[str, Any]:
-    """One γ pass in ``coords = (L_R, L_S, W)``; a pass that Clarabel does not finish is
+    """One γ pass in ``coords = (L_R, L_S, W)``; a pass that the structured interior
+    point does not finish is solved by Clarabel, and one that Clarabel does not finish is
     retried with its own equilibration toggled, a larger static regularisation, then a
     shorter step (each rescued passes of population problems, see docs/lmi.md)."""
     res = _gamma_pass(st, *coords, eps, solver, options, use_cache)
+    if res["x"] is None and solver == STRUCTURED_IPM:  # the pass again, on Clarabel
+        res = {**_gamma_pass(st, *coords, eps, DIRECT_CLARABEL, options, use_cache),
+               "fallback": res["report"]}
+        solver = DIRECT_CLARABEL
     if res["x"] is None and solver == DIRECT_CLARABEL:
         again, extra = retry_with(
             lambda opts: _gamma_pass(st, *coords, eps, solver, opts, use_cache), options,

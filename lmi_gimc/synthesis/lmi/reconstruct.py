@@ -20,7 +20,15 @@ import scipy.linalg as sla
 
 from ...errors import SolverError, SystemError_
 from ...systems import PlantBlocks, statespace
-from ..conic import DIRECT_CLARABEL, SOLVED, clarabel_retries, get_sdp
+from .. import ipm
+from ..conic import (
+    DIRECT_CLARABEL,
+    SOLVED,
+    STRUCTURED_IPM,
+    clarabel_retries,
+    get_sdp,
+    unit_objective,
+)
 from ..conic import retry as retry_with
 from ..result import verify_controller
 from .algebra import (
@@ -37,7 +45,7 @@ from .algebra import (
     sym_from,
     transpose_plant,
 )
-from .structure import DesignPlant, Scaling, lmi_level0
+from .structure import DesignPlant, LmiData, Scaling, lmi_level0
 
 __all__ = ["Level", "ControllerProblem", "Walk", "controller_problem", "level_step",
            "verify_level", "level_failure"]
@@ -64,6 +72,8 @@ def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver
     factorisation of a large problem is prohibitively expensive (n = 48: > 15 min).
     """
     sizes = tuple(M0.shape[0] if M0.ndim == 2 else -M0.shape[0] for M0, _ in blocks)
+    if solver == STRUCTURED_IPM:  # a step without a structured form
+        solver = DIRECT_CLARABEL
     sdp, cached = get_sdp(sizes, nvar, use_cache, solver)
     retry = (solver in (DIRECT_CLARABEL, "CLARABEL")
              and options.get("input_sparse_dropzeros", False)
@@ -85,6 +95,58 @@ def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver
             res = {**again, "retry_options": extra}
     res["cached"] = cached
     return res
+
+
+def _solve_either(blocks, structured: ipm.StructuredSDP, nvar: int, solver: str,
+                  options: dict, use_cache: bool) -> dict[str, Any]:
+    """``solver=STRUCTURED_IPM``: the structured interior point on ``structured``, and
+    Clarabel on the dense ``blocks`` when it does not end solved; else
+    :func:`_solve_affine`."""
+    if solver == STRUCTURED_IPM:
+        res = ipm.solve(structured, unit_objective(nvar))
+        if res["x"] is not None and res["status"] in SOLVED:
+            res["cached"] = False
+            return res
+    return _solve_affine(blocks, nvar, solver, options, use_cache)
+
+
+def _rs_structured(R0: LmiData, S0: LmiData, n: int, blocks, margin_mode: bool
+                   ) -> ipm.StructuredSDP:
+    """The (R̂, Ŝ) problem of :func:`_rs_step` (``blocks`` its dense data) in structured
+    form: the same constants, the LMIs' terms, the coupling's embeddings, the trace row."""
+    out = []
+    for group, lmi, (G0, _) in ((0, R0, blocks[0]), (1, S0, blocks[1])):
+        D = np.eye(lmi.m)[None] if margin_mode else np.zeros((1, lmi.m, lmi.m))
+        out.append(ipm.Block(G0, tuple(ipm.Term(group, K, N, -c) for K, N, c in lmi.terms),
+                             D))
+    top = np.hstack([np.eye(n), np.zeros((n, n))])
+    bottom = np.hstack([np.zeros((n, n)), np.eye(n)])
+    out.append(ipm.Block(blocks[2][0], (ipm.Term(0, top, top, 0.5),
+                                        ipm.Term(1, bottom, bottom, 0.5)),
+                         np.zeros((1, 2 * n, 2 * n))))
+    out.append(ipm.Block(blocks[3][0], (), np.zeros((1, 1, 1)), dense=blocks[3][1]))
+    return ipm.StructuredSDP(((n,), (n,)), 1, tuple(out))
+
+
+def _fi_structured(h: PlantBlocks, G0: np.ndarray, rho: float) -> ipm.StructuredSDP:
+    """The continuous full-information problem of :func:`_fi_step` in structured form
+    (variables R̂, Ŵ, L, τ; the BRL block in the layout ``[x, z, w]`` with constant
+    ``G0``, the trust region, and ``‖[Ŵ, L]‖₂ ≤ τ`` as a PSD block)."""
+    n, nw, nu, nz = h.n, h.nw, h.nu, h.nz
+    m = n + nz + nw
+    left = np.eye(n, m)
+    KR = np.hstack([h.A.T, h.C1.T, np.zeros((n, nw))])
+    KU = np.hstack([h.B2.T, h.D12.T, np.zeros((nu, nw))])
+    brl = (ipm.Term(0, KR, left, -1.0), ipm.Term(1, KU, left, -1.0),
+           ipm.Term(2, KU, np.eye(nw, m, n + nz), -1.0))
+    k = nu + n + nw
+    norm = (ipm.Term(1, np.eye(nu, k), np.eye(n, k, nu), 1.0),
+            ipm.Term(2, np.eye(nu, k), np.eye(nw, k, nu + n), 1.0))
+    blocks = (ipm.Block(G0, brl, np.zeros((1, m, m))),
+              ipm.Block(-rho * np.eye(n), (ipm.Term(0, np.eye(n), np.eye(n), 0.5),),
+                        np.zeros((1, n, n))),
+              ipm.Block(np.zeros((k, k)), norm, np.eye(k)[None]))
+    return ipm.StructuredSDP(((n,), (nu, n), (nu, nw)), 1, blocks)
 
 
 def _fi_step(b: PlantBlocks, gamma: float, G: np.ndarray, rho: float, discrete: bool, *,
@@ -153,7 +215,11 @@ def _fi_step(b: PlantBlocks, gamma: float, G: np.ndarray, rho: float, discrete: 
         nb = affine_coefficients(norm, nvar)
     blocks = [(M0 - strict_margin(eps, M0) * np.eye(M0.shape[0]), Mk),
               affine_coefficients(trust, nvar), nb]
-    res = _solve_affine(blocks, nvar, solver, options, use_cache)
+    if solver == STRUCTURED_IPM and not discrete:
+        res = _solve_either(blocks, _fi_structured(h, blocks[0][0], rho), nvar, solver,
+                            options, use_cache)
+    else:
+        res = _solve_affine(blocks, nvar, solver, options, use_cache)
     if res["x"] is not None:
         R, W, L, t = (v[0] for v in unpack(res["x"][None]))
         F = np.linalg.solve(R, W.T).T  # F̂ = Ŵ R̂^{-1}
@@ -231,7 +297,8 @@ def _rs_step(b: PlantBlocks, gamma: float, G: np.ndarray, kappa: float, discrete
     else:            # t − tr R̂ − tr Ŝ ≥ 0, minimise t
         tk[-1, 0, 0] = 1.0
         blocks.append((np.zeros((1, 1)), tk))
-    res = _solve_affine(blocks, nvar, solver, options, use_cache)
+    res = _solve_either(blocks, _rs_structured(R0, S0, n, blocks, margin_mode), nvar,
+                        solver, options, use_cache)
     if res["x"] is not None:
         x = res["x"]
         Rh = np.einsum("k,kij->ij", x[:nb], E)
@@ -307,8 +374,13 @@ def _controller_lmi(b: PlantBlocks, X: np.ndarray, k: int, gamma: float, discret
     G2[idx, idx // q, p + idx % q] = 1.0
     G2[idx, p + idx % q, idx // q] = 1.0
     G2[-1] = np.eye(p + q)
-    res = _solve_affine([(-Psi - strict_margin(eps, Psi) * np.eye(m), G1),
-                         (np.zeros((p + q, p + q)), G2)], nvar, solver, options, use_cache)
+    G0 = -Psi - strict_margin(eps, Psi) * np.eye(m)
+    norm_terms = (ipm.Term(0, np.eye(p, p + q), np.eye(q, p + q, p), 1.0),)
+    structured = ipm.StructuredSDP(((p, q),), 1, (
+        ipm.Block(G0, (ipm.Term(0, P, Q, -1.0),), np.zeros((1, m, m))),
+        ipm.Block(np.zeros((p + q, p + q)), norm_terms, np.eye(p + q)[None])))
+    res = _solve_either([(G0, G1), (np.zeros((p + q, p + q)), G2)], structured, nvar,
+                        solver, options, use_cache)
     if res["x"] is not None:
         Om = res["x"][:nom].reshape(p, q)
         res.update(AK=Om[:k, :k], BK=Om[:k, k:], CK=Om[k:, :k], DK=Om[k:, k:],

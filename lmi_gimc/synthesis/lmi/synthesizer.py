@@ -16,7 +16,7 @@ from ...assumptions import check_assumptions
 from ...bilinear import bilinear_to_continuous, bilinear_to_discrete, tustin_alpha
 from ...errors import AssumptionError, InfeasibleError, LmiGimcError, SolverError, SystemError_
 from ...systems import PlantBlocks, as_statespace, is_continuous, partition
-from ..conic import DEFAULT_SOLVER, DIRECT_CLARABEL, check_solver
+from ..conic import DEFAULT_SOLVER, DIRECT_CLARABEL, STRUCTURED_IPM, check_solver
 from ..conic import clear_cache as clear_sdp_cache
 from ..result import Design
 from .gamma import GammaStage, gamma_stage, target_level
@@ -41,6 +41,9 @@ _DEFAULT_OPTIONS: dict[str, dict[str, Any]] = {
     "SCS": {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iters": 50_000},
 }
 
+#: states from which ``interface="auto"`` solves the LMIs by the structured interior point
+#: (below, Clarabel directly is faster; docs/lmi.md, "Structured interior point")
+IPM_MIN_STATES = 16
 
 #: ``info["route"]`` of each controller route
 _ROUTES = {"df": "full information + exact disturbance estimate",
@@ -85,7 +88,7 @@ class LmiSynthesizer:
                  gamma: float | None = None, scale: bool = True,
                  reduced_order_tol: float = 1e-6, eps: float | None = None,
                  coupling_margin: float = 0.0, max_passes: int = 8,
-                 pass_rtol: float = 1e-6, use_cache: bool = True, interface: str = "direct",
+                 pass_rtol: float = 1e-6, use_cache: bool = True, interface: str = "auto",
                  discrete_route: str = "bilinear"):
         if dt_kind not in ("continuous", "discrete"):
             raise SystemError_(f"dt_kind must be 'continuous' or 'discrete', got {dt_kind!r}")
@@ -96,11 +99,16 @@ class LmiSynthesizer:
         opts.update(solver_options or {})
         self.solver_options = opts
         self._user_options = dict(solver_options or {})
-        if interface not in ("direct", "cvxpy"):
-            raise LmiGimcError(f"interface must be 'direct' or 'cvxpy', got {interface!r}")
-        #: "direct" (Clarabel only): the conic data go to Clarabel without cvxpy
+        if interface not in ("auto", "direct", "cvxpy", "ipm"):
+            raise LmiGimcError("interface must be 'auto', 'direct', 'cvxpy' or 'ipm', got "
+                               f"{interface!r}")
+        if interface == "auto":
+            interface = "ipm" if int(n) >= IPM_MIN_STATES else "direct"
+        #: "direct": the conic data go to Clarabel without cvxpy; "ipm": the structured
+        #: interior point (Clarabel where it does not finish)
         self.interface = interface if self.solver == "CLARABEL" else "cvxpy"
-        self._solver_key = DIRECT_CLARABEL if self.interface == "direct" else self.solver
+        self._solver_key = {"direct": DIRECT_CLARABEL, "ipm": STRUCTURED_IPM}.get(
+            self.interface, self.solver)
         if not (isinstance(backoff, int | float) and backoff >= 0 and math.isfinite(backoff)):
             raise LmiGimcError(f"backoff must be a finite number >= 0, got {backoff!r}")
         if gamma is not None and not (isinstance(gamma, int | float) and gamma > 0
@@ -354,7 +362,7 @@ def _compiled(n, nw, nu, nz, ny, dt_kind, solver, frozen_opts, interface) -> Lmi
 def compiled_lmi(n: int, nw: int, nu: int, nz: int, ny: int, dt_kind: str = "continuous",
                  solver: str = DEFAULT_SOLVER,
                  solver_options: dict[str, Any] | None = None,
-                 interface: str = "direct") -> LmiSynthesizer:
+                 interface: str = "auto") -> LmiSynthesizer:
     """The shared :class:`LmiSynthesizer` for this shape (created once, then reused)."""
     return _compiled(int(n), int(nw), int(nu), int(nz), int(ny), dt_kind, str(solver).upper(),
                      _freeze(solver_options), interface)
@@ -365,7 +373,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
                 solver_options: dict[str, Any] | None = None, scale: bool = True,
                 reduced_order_tol: float = 1e-6, eps: float | None = None,
                 coupling_margin: float = 0.0, max_passes: int = 8, pass_rtol: float = 1e-6,
-                use_cache: bool = True, interface: str = "direct",
+                use_cache: bool = True, interface: str = "auto",
                 discrete_route: str = "bilinear") -> Design:
     """H∞ synthesis by bounded-real-lemma LMIs (elimination form); see the module docstring.
 
@@ -383,10 +391,9 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
     gamma : float, optional
         Explicit target γ instead of the backoff; below ``γ_opt`` raises
         :class:`InfeasibleError`.
-    solver : str, default "CLARABEL"
-        Any installed cvxpy SDP solver (``"SCS"``, ``"MOSEK"`` where licensed, ...).
-    solver_options : dict, optional
-        Passed to the solver.
+    solver, solver_options : str, default "CLARABEL"; dict, optional
+        Any installed cvxpy SDP solver (``"SCS"``, ``"MOSEK"`` where licensed, ...), and
+        the options passed to it.
     scale : bool, default True
         Balance the plant before building the LMIs (undone in the controller).
     reduced_order_tol : float, default 1e-6
@@ -404,10 +411,11 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
         Rescaling passes of the γ_opt computation and their relative stopping tolerance.
     use_cache : bool, default True
         Reuse compiled cvxpy problems of the same sizes.
-    interface : {"direct", "cvxpy"}, default "direct"
-        Clarabel gets the conic data directly (:class:`~lmi_gimc.synthesis.conic.ClarabelSDP`)
-        or through the DPP-compiled cvxpy problems (same γ_opt to its accuracy). Every
-        other solver goes through cvxpy.
+    interface : {"auto", "direct", "cvxpy", "ipm"}, default "auto"
+        Clarabel gets the conic data directly or through DPP-compiled cvxpy problems;
+        ``"ipm"``: the structured interior point (:mod:`lmi_gimc.synthesis.ipm`, Clarabel
+        where it does not finish); ``"auto"``: ``"ipm"`` from :data:`IPM_MIN_STATES`
+        states on, else ``"direct"`` (docs/lmi.md). Other solvers go through cvxpy.
     discrete_route : {"bilinear", "direct"}, default "bilinear"
         Discrete plants: ``"bilinear"`` designs on the Tustin continuous equivalent
         (:mod:`lmi_gimc.bilinear`, ``α = 2/dt``; the same closed-loop norms) and maps the

@@ -1,0 +1,443 @@
+"""A primal-dual interior-point method for LMIs with congruence structure.
+
+The bounded-real LMIs of the LMI method are linear in matrix variables through terms
+``c (Kᵀ X N + Nᵀ Xᵀ K)``. This module solves
+
+    minimise qᵀx  subject to  G_b(x) = G_b0 + Σ_t c_t (K_tᵀ X_g(t) N_t + N_tᵀ X_g(t)ᵀ K_t)
+                                       + Σ_s x_s D_bs ⪰ 0     for every block b,
+
+where ``x`` stacks the coordinates of the matrix variables (symmetric ``X = Σ x_k E_k``
+over the basis of :func:`~lmi_gimc.synthesis.lmi.algebra.basis_mats`, or general
+``X = x.reshape(p, q)``) and then the scalar variables. The Newton system of each
+iteration is the Schur complement ``M_kl = Σ_b tr(A_bk Z_b⁻¹ A_bl Y_b)`` (HKM direction,
+Mehrotra predictor-corrector, infeasible start). Its entries between two terms are
+products of ``r × r`` matrices gathered by index (``_term_pair``): forming ``M`` costs
+``O(r⁴)`` per block instead of the ``O(nvar² m²)`` of dense coefficient matrices, and the
+Cholesky factor of ``M`` (``O(nvar³)``, BLAS) dominates. ``docs/lmi.md`` ("Structured
+interior point") records the measurements against Clarabel.
+
+:func:`solve` returns the conic layer's result dict (``status`` in cvxpy's names, ``x``,
+``duals`` = ``Y_b``, times, ``report``); :func:`dense_data` expands a problem into the
+conic layer's ``(G0, Gk)`` blocks, which any other solver of the layer takes.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import OptionError
+
+__all__ = ["Term", "Block", "StructuredSDP", "solve", "dense_data", "OPTIONS"]
+
+OPTIONS: dict[str, Any] = {"max_iter": 100, "tol_gap_rel": 1e-9, "tol_gap_abs": 1e-10,
+                           "tol_feas": 1e-9, "step": 0.98, "verbose": False}
+"""Default options: iteration limit, stopping tolerances (relative gap, absolute gap,
+relative residuals) and the fraction of the way to the cone boundary of each step."""
+
+
+@dataclass(frozen=True)
+class Term:
+    """``c (Kᵀ X N + Nᵀ Xᵀ K)`` with ``X`` the matrix variable ``group``; ``K (p, m)``,
+    ``N (q, m)`` (``p = q = r`` for a symmetric variable)."""
+
+    group: int
+    K: np.ndarray
+    N: np.ndarray
+    c: float = 1.0
+
+
+@dataclass(frozen=True)
+class Block:
+    """One LMI ``G0 + Σ terms + Σ_s x_s scalars[s] ⪰ 0``; ``scalars`` is ``(nscalar, m, m)``
+    (zeros where a scalar does not enter). A small block may instead give every
+    variable's coefficient densely: ``dense`` of shape ``(nvar, m, m)``, no terms and no
+    scalars then."""
+
+    G0: np.ndarray
+    terms: tuple[Term, ...]
+    scalars: np.ndarray
+    dense: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class StructuredSDP:
+    """Matrix variables ``shapes`` (``(r,)`` symmetric r × r, ``(p, q)`` general), then
+    ``nscalar`` scalars; the blocks."""
+
+    shapes: tuple[tuple[int, ...], ...]
+    nscalar: int
+    blocks: tuple[Block, ...]
+    _index: list = field(default_factory=list, compare=False, repr=False)
+
+    @property
+    def sizes(self) -> list[int]:
+        return [_size(s) for s in self.shapes]
+
+    @property
+    def nvar(self) -> int:
+        return sum(self.sizes) + self.nscalar
+
+    def offsets(self) -> list[int]:
+        return list(np.concatenate([[0], np.cumsum(self.sizes)]).astype(int))
+
+
+def _size(shape: tuple[int, ...]) -> int:
+    return shape[0] * (shape[0] + 1) // 2 if len(shape) == 1 else shape[0] * shape[1]
+
+
+@lru_cache(maxsize=64)
+def _pairs(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Row and column of each coordinate, and its weight in the swap sum (½ on the
+    diagonal of a symmetric variable, where both orders are the same basis matrix)."""
+    if len(shape) == 1:
+        a, b = np.triu_indices(shape[0])
+        return a, b, np.where(a == b, 0.5, 1.0)
+    a, b = np.divmod(np.arange(shape[0] * shape[1]), shape[1])
+    return a, b, np.ones(a.size)
+
+
+def _matrix(shape: tuple[int, ...], x: np.ndarray) -> np.ndarray:
+    if len(shape) == 2:
+        return x.reshape(shape)
+    a, b, _ = _pairs(shape)
+    X = np.zeros((shape[0], shape[0]))
+    X[a, b] = x
+    X[b, a] = x
+    return X
+
+
+def _coords(shape: tuple[int, ...], F: np.ndarray) -> np.ndarray:
+    """Coordinates of the linear functional ``E ↦ tr(G(E) V)`` given ``F`` with
+    ``tr(G(e_a e_bᵀ) V) = F_ab``."""
+    if len(shape) == 2:
+        return F.ravel()
+    a, b, _ = _pairs(shape)
+    return np.where(a == b, F[a, b], F[a, b] + F[b, a])
+
+
+def _apply(sdp: StructuredSDP, x: np.ndarray) -> list[np.ndarray]:
+    off = sdp.offsets()
+    X = [_matrix(s, x[off[g]:off[g + 1]]) for g, s in enumerate(sdp.shapes)]
+    xs = x[off[-1]:]
+    out = []
+    for blk in sdp.blocks:
+        if blk.dense is not None:
+            out.append(np.einsum("k,kij->ij", x, blk.dense))
+            continue
+        G = np.einsum("s,sij->ij", xs, blk.scalars) if sdp.nscalar else np.zeros_like(blk.G0)
+        for t in blk.terms:
+            T = t.c * (t.K.T @ X[t.group] @ t.N)
+            G = G + T + T.T
+        out.append(G)
+    return out
+
+
+def _adjoint(sdp: StructuredSDP, V: list[np.ndarray]) -> np.ndarray:
+    """``𝒜*(V)``: the coordinates of ``x ↦ Σ_b tr(𝒜_b(x) V_b)``."""
+    off = sdp.offsets()
+    out = np.zeros(sdp.nvar)
+    for blk, v in zip(sdp.blocks, V, strict=True):
+        if blk.dense is not None:
+            out += np.einsum("kij,ij->k", blk.dense, v)
+            continue
+        for t in blk.terms:
+            out[off[t.group]:off[t.group + 1]] += _coords(
+                sdp.shapes[t.group], 2 * t.c * (t.K @ v @ t.N.T))
+        if sdp.nscalar:
+            out[off[-1]:] += np.einsum("sij,ij->s", blk.scalars, v)
+    return out
+
+
+def dense_data(sdp: StructuredSDP) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The blocks as the conic layer's ``(G0, Gk (nvar, m, m))``."""
+    nvar = sdp.nvar
+    out = []
+    for blk in sdp.blocks:
+        one = StructuredSDP(sdp.shapes, sdp.nscalar, (blk,))
+        Gk = np.stack([_apply(one, e)[0] for e in np.eye(nvar)]) if nvar else \
+            np.zeros((0,) + blk.G0.shape)
+        out.append((blk.G0, Gk))
+    return out
+
+
+def _term_pair(t: Term, u: Term, A: np.ndarray, B: np.ndarray, rows, cols) -> np.ndarray:
+    """``tr(G_t(E_k) A G_u(E_l) B)`` for the coordinates k of t's variable (``rows``)
+    and l of u's (``cols``); ``rows``/``cols`` are :func:`_layout` tuples.
+
+    With ``k_a = Kᵀe_a`` and ``n_b = Nᵀe_b``, ``G_t(e_a e_bᵀ) = c (k_a n_bᵀ + n_b k_aᵀ)``,
+    so each entry for general basis matrices is a sum of four products of entries of the
+    ``P = V A U'ᵀ`` and ``Q = V' B Uᵀ`` below; the tensor is built by broadcasting and
+    symmetric coordinates add the swapped index pairs (:func:`_gather`).
+    """
+    KA, NA = t.K @ A, t.N @ A
+    BK, BN = B @ u.K.T, B @ u.N.T
+    if rows[1] is not None and cols[1] is not None:
+        return (t.c * u.c) * _gather(_symmetric_pair(t, u, KA, NA, BK, BN), rows, cols)
+    Q1, Q2 = (t.K @ BN).T, (t.K @ BK).T        # N' B Kᵀ, K' B Kᵀ
+    Q3, Q4 = (t.N @ BN).T, (t.N @ BK).T        # N' B Nᵀ, K' B Nᵀ
+    F = (Q1.T[:, None, None, :] * (NA @ u.K.T)[None, :, :, None]
+         + Q2.T[:, None, :, None] * (NA @ u.N.T)[None, :, None, :]
+         + (KA @ u.K.T)[:, None, :, None] * Q3.T[None, :, None, :]
+         + (KA @ u.N.T)[:, None, None, :] * Q4.T[None, :, :, None])
+    F = F.reshape(F.shape[0] * F.shape[1], F.shape[2] * F.shape[3])
+    return (t.c * u.c) * _gather(F, rows, cols)
+
+
+def _symmetric_pair(t: Term, u: Term, KA, NA, BK, BN) -> np.ndarray:
+    """The tensor of :func:`_term_pair` for two symmetric variables, up to the swaps
+    that :func:`_gather` adds: relabelling the swapped indices turns each of the four
+    products into ``P_i[b, c]·Q_i[a, d]``, so one product over the stacked ``i``
+    (a matrix product with inner size 4) gives it, indexed ``[(a, d), (b, c)]``."""
+    P = np.stack([NA @ u.K.T, NA @ u.N.T, KA @ u.K.T, KA @ u.N.T])
+    Q = np.stack([t.K @ BN, t.K @ BK, t.N @ BN, t.N @ BK])
+    rt, ru = P.shape[1], P.shape[2]
+    U = Q.reshape(4, rt * ru).T @ P.reshape(4, rt * ru)
+    return U.reshape(rt, ru, rt, ru).transpose(0, 2, 3, 1).reshape(rt * rt, ru * ru)
+
+
+@lru_cache(maxsize=64)
+def _layout(shape: tuple[int, ...]):
+    """Flat indices of each coordinate's ``(a, b)`` and ``(b, a)`` (None for a general
+    variable) in the ``p·q`` index of a basis matrix, and the coordinates' weights."""
+    a, b, w = _pairs(shape)
+    q = shape[-1]
+    return a * q + b, (b * q + a if len(shape) == 1 else None), w
+
+
+def _gather(F: np.ndarray, rows, cols) -> np.ndarray:
+    ab, ba, wr = rows
+    cd, dc, wc = cols
+    G = F[ab] if ba is None else F[ab] + F[ba]
+    H = G[:, cd] if dc is None else G[:, cd] + G[:, dc]
+    return H * wr[:, None] * wc[None, :]
+
+
+def _schur(sdp: StructuredSDP, Zi: list[np.ndarray], Y: list[np.ndarray]) -> np.ndarray:
+    """``M_kl = Σ_b tr(A_bk Z_b⁻¹ A_bl Y_b)``."""
+    off = sdp.offsets()
+    idx = [_layout(s) for s in sdp.shapes]
+    M = np.zeros((sdp.nvar, sdp.nvar))
+    ns = sdp.nscalar
+    for blk, A, B in zip(sdp.blocks, Zi, Y, strict=True):
+        if blk.dense is not None:
+            D = blk.dense.reshape(sdp.nvar, -1)
+            M += D @ np.matmul(np.matmul(A, blk.dense), B).reshape(sdp.nvar, -1).T
+            continue
+        for t in blk.terms:
+            rt = slice(off[t.group], off[t.group + 1])
+            for u in blk.terms:
+                ru = slice(off[u.group], off[u.group + 1])
+                M[rt, ru] += _term_pair(t, u, A, B, idx[t.group], idx[u.group])
+        if not ns:
+            continue
+        C = np.matmul(np.matmul(A, blk.scalars), B)            # A D_s B
+        M[off[-1]:, off[-1]:] += np.einsum("sij,tji->st", C, blk.scalars)
+        for t in blk.terms:
+            rt = slice(off[t.group], off[t.group + 1])
+            col = np.stack([_coords(sdp.shapes[t.group], t.c * t.K @ (Cs + Cs.T) @ t.N.T)
+                            for Cs in C], axis=1)
+            M[rt, off[-1]:] += col
+            M[off[-1]:, rt] += col.T
+    return (M + M.T) / 2
+
+
+def _max_step(Z: np.ndarray, dZ: np.ndarray) -> float:
+    """Largest α ≤ 1e30 with ``Z + α dZ ⪰ 0`` (Z ≻ 0)."""
+    L = np.linalg.cholesky(Z)
+    W = sla.solve_triangular(L, sla.solve_triangular(L, dZ, lower=True).T, lower=True)
+    lam = float(np.linalg.eigvalsh((W + W.T) / 2)[0])
+    return 1e30 if lam >= 0 else -1.0 / lam
+
+
+def _sym(M: np.ndarray) -> np.ndarray:
+    return (M + M.T) / 2
+
+
+def _options(options: dict[str, Any] | None) -> dict[str, Any]:
+    opts = dict(OPTIONS)
+    for k, v in (options or {}).items():
+        if k not in OPTIONS:
+            raise OptionError(f"unknown option {k!r} of the structured interior-point "
+                              f"solver; known: {sorted(OPTIONS)}")
+        opts[k] = v
+    return opts
+
+
+#: refinement steps of each Newton solve
+_REFINE = 2
+_DEBUG = False
+#: an "optimal_inaccurate" end: primal residual, dual residual, complementarity
+#: ⟨Z, Y⟩ / (1 + |qᵀx|); the primal-dual gap is in the report for the caller to judge
+_REDUCED_PRIMAL, _REDUCED_FEAS, _REDUCED_GAP = 1e-7, 1e-4, 1e-5
+#: iterations without progress (:func:`_stalled`) that end the solve
+_STALL = 5
+
+
+@dataclass
+class _Iterate:
+    x: np.ndarray
+    Z: list[np.ndarray]
+    Y: list[np.ndarray]
+
+
+def _start(sdp: StructuredSDP, q: np.ndarray) -> _Iterate:
+    """``x = 0``, ``Z = ζ I``, ``Y = η I``: ζ ten times the constants' largest entry,
+    η ten times the objective's (against SDPT3's start, which also weighs the
+    coefficients' norms: fewer failed passes on the γ problems, docs/lmi.md)."""
+    scale_b = max([1.0] + [float(np.abs(b.G0).max(initial=0.0)) for b in sdp.blocks])
+    zeta = 10.0 * scale_b
+    eta = 10.0 * max(1.0, float(np.abs(q).max(initial=0.0)))
+    return _Iterate(np.zeros(sdp.nvar), [zeta * np.eye(b.G0.shape[0]) for b in sdp.blocks],
+                    [eta * np.eye(b.G0.shape[0]) for b in sdp.blocks])
+
+
+def _direction(sdp, chol, Zi, it: _Iterate, rp, rd, target: float, corr):
+    """HKM Newton direction for ``Z Y = target·I`` (``corr``: Mehrotra's second-order
+    term ``sym(Z⁻¹ ΔZ_a ΔY_a)`` per block, or None)."""
+    Rc = [target * zi - y - _sym(zi @ r @ y) - (0.0 if corr is None else c)
+          for zi, y, r, c in zip(Zi, it.Y, rp, corr or [None] * len(Zi), strict=True)]
+    h = _adjoint(sdp, Rc) - rd
+    dx = sla.cho_solve(chol, h)
+    for _ in range(_REFINE):   # iterative refinement against the operator itself
+        Mdx = _adjoint(sdp, [_sym(zi @ a @ y) for zi, a, y in
+                             zip(Zi, _apply(sdp, dx), it.Y, strict=True)])
+        dx = dx + sla.cho_solve(chol, h - Mdx)
+    dZ = [a + r for a, r in zip(_apply(sdp, dx), rp, strict=True)]
+    dY = [target * zi - y - _sym(zi @ dz @ y) - (0.0 if corr is None else c)
+          for zi, y, dz, c in zip(Zi, it.Y, dZ, corr or [None] * len(Zi), strict=True)]
+    return dx, dZ, dY
+
+
+def _steps(it: _Iterate, dZ, dY) -> tuple[float, float]:
+    ap = min([_max_step(z, d) for z, d in zip(it.Z, dZ, strict=True)] + [1e30])
+    ad = min([_max_step(y, d) for y, d in zip(it.Y, dY, strict=True)] + [1e30])
+    return ap, ad
+
+
+def _factor(M: np.ndarray):
+    """Cholesky of the Schur complement, with a static regularisation if it is needed."""
+    d = np.abs(np.diag(M))
+    reg = 0.0
+    for _ in range(6):
+        try:
+            return sla.cho_factor(M + reg * np.diag(np.maximum(d, 1e-300)), lower=True,
+                                  check_finite=False)
+        except np.linalg.LinAlgError:
+            reg = 1e-14 if reg == 0.0 else reg * 100.0
+    raise np.linalg.LinAlgError("Schur complement not positive definite")
+
+
+def _measures(sdp, q, it: _Iterate):
+    G = _apply(sdp, it.x)
+    rp = [b.G0 + g - z for b, g, z in zip(sdp.blocks, G, it.Z, strict=True)]
+    rd = q - _adjoint(sdp, it.Y)
+    pobj = float(q @ it.x)
+    dobj = -sum(float(np.sum(b.G0 * y)) for b, y in zip(sdp.blocks, it.Y, strict=True))
+    return rp, rd, pobj, dobj
+
+
+def solve(sdp: StructuredSDP, q: np.ndarray, options: dict[str, Any] | None = None
+          ) -> dict[str, Any]:
+    """Solve the structured SDP for the objective ``qᵀx`` (options: :data:`OPTIONS`).
+
+    Returns the conic layer's result dict; ``status`` is ``"optimal"`` when the relative
+    gap and residuals meet the tolerances; ``"optimal_inaccurate"`` when the iterations
+    end (limit, or no progress for :data:`_STALL` iterations) at a primal point feasible
+    to 1e-7 with complementarity and dual residual small (:data:`_REDUCED_GAP`,
+    :data:`_REDUCED_FEAS`) — the primal-dual gap, which the dual residual times a large
+    ``x`` can dominate, is in the report for the caller to judge;
+    ``"infeasible_inaccurate"`` when the dual iterates grow without the primal residual
+    closing (no certificate); ``"solver_error"`` otherwise (``x`` None then).
+    """
+    opts = _options(options)
+    t0 = time.perf_counter()
+    q = np.asarray(q, dtype=float)
+    it = _start(sdp, q)
+    bnorm = 1.0 + max(float(np.abs(b.G0).max(initial=0.0)) for b in sdp.blocks)
+    cnorm = 1.0 + float(np.abs(q).max(initial=0.0))
+    nm = sum(b.G0.shape[0] for b in sdp.blocks)
+    hist: list[dict[str, float]] = []
+    status = "solver_error"
+    for k in range(int(opts["max_iter"]) + 1):
+        rp, rd, pobj, dobj = _measures(sdp, q, it)
+        mu = sum(float(np.sum(z * y)) for z, y in zip(it.Z, it.Y, strict=True)) / nm
+        pres = max(float(np.abs(r).max(initial=0.0)) for r in rp) / bnorm
+        dres = float(np.abs(rd).max(initial=0.0)) / cnorm
+        gap = abs(pobj - dobj)
+        rgap = gap / (1.0 + abs(pobj) + abs(dobj))
+        hist.append({"pobj": pobj, "dobj": dobj, "pres": pres, "dres": dres, "gap": gap,
+                     "compl": mu * nm / (1.0 + abs(pobj))})
+        if opts.get("verbose"):
+            print(k, f"{pobj:.10g} {dobj:.10g} pres {pres:.1e} dres {dres:.1e} mu {mu:.1e}")
+        if max(pres, dres) <= opts["tol_feas"] and (rgap <= opts["tol_gap_rel"]
+                                                    or gap <= opts["tol_gap_abs"]):
+            status = "optimal"
+            break
+        if pres <= opts["tol_feas"] and hist[-1]["compl"] <= opts["tol_gap_rel"]:
+            break  # complementary at a feasible point: the dual residual alone is left
+        if k == opts["max_iter"] or _stalled(hist):
+            break
+        try:
+            step = _iteration(sdp, it, rp, rd, mu, opts["step"])
+        except np.linalg.LinAlgError:
+            break
+        if step is None:
+            break
+        it = step
+    last = hist[-1]
+    if status != "optimal":
+        if last["pres"] <= _REDUCED_PRIMAL and last["dres"] <= _REDUCED_FEAS and (
+                last["compl"] <= _REDUCED_GAP):
+            status = "optimal_inaccurate"
+        elif last["pres"] > 1e-3 and max(float(np.abs(y).max()) for y in it.Y) > 1e10:
+            status = "infeasible_inaccurate"
+    ok = status in ("optimal", "optimal_inaccurate")
+    return {"status": status, "x": it.x.copy() if ok else None,
+            "duals": [y.copy() for y in it.Y] if ok else None,
+            "compile_time": 0.0, "solve_time": time.perf_counter() - t0,
+            "report": {"solver": "structured IPM", "iterations": len(hist) - 1,
+                       "status": status, "primal_objective": last["pobj"],
+                       "dual_objective": last["dobj"],
+                       "primal_residual": last["pres"], "dual_residual": last["dres"],
+                       "gap": last["gap"]}}
+
+
+def _stalled(hist: list[dict[str, float]]) -> bool:
+    """No halving of the complementarity and no change of the objective beyond 1e-9
+    relative over the last :data:`_STALL` iterations."""
+    if len(hist) <= _STALL:
+        return False
+    old, new = hist[-1 - _STALL], hist[-1]
+    moved = abs(new["pobj"] - old["pobj"]) > 1e-9 * (1.0 + abs(new["pobj"]))
+    return new["compl"] > 0.5 * old["compl"] and not moved
+
+
+def _iteration(sdp, it: _Iterate, rp, rd, mu: float, frac: float) -> _Iterate | None:
+    """One Mehrotra predictor-corrector step."""
+    Zi = [sla.cho_solve(sla.cho_factor(z, lower=True), np.eye(z.shape[0])) for z in it.Z]
+    Zi = [_sym(z) for z in Zi]
+    chol = _factor(_schur(sdp, Zi, it.Y))
+    nm = sum(z.shape[0] for z in it.Z)
+    dx, dZ, dY = _direction(sdp, chol, Zi, it, rp, rd, 0.0, None)
+    ap, ad = _steps(it, dZ, dY)
+    ap, ad = min(1.0, ap), min(1.0, ad)
+    mu_aff = sum(float(np.sum((z + ap * a) * (y + ad * b)))
+                 for z, a, y, b in zip(it.Z, dZ, it.Y, dY, strict=True)) / nm
+    sigma = min(1.0, max(0.0, mu_aff / mu)) ** 3 if mu > 0 else 0.0
+    corr = [_sym(zi @ a @ b) for zi, a, b in zip(Zi, dZ, dY, strict=True)]
+    dx, dZ, dY = _direction(sdp, chol, Zi, it, rp, rd, sigma * mu, corr)
+    ap, ad = _steps(it, dZ, dY)
+    ap, ad = min(1.0, frac * ap), min(1.0, frac * ad)
+    if _DEBUG:
+        print("   steps", f"{ap:.3g} {ad:.3g} sigma {sigma:.2g}")
+    if not (math.isfinite(ap) and math.isfinite(ad)) or max(ap, ad) < 1e-12:
+        return None
+    return _Iterate(it.x + ap * dx, [z + ap * d for z, d in zip(it.Z, dZ, strict=True)],
+                    [y + ad * d for y, d in zip(it.Y, dY, strict=True)])

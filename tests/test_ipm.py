@@ -1,0 +1,86 @@
+"""The structured interior-point method (lmi_gimc.synthesis.ipm) against Clarabel on the
+same data, on random strictly feasible SDPs with every kind of variable and block."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lmi_gimc.errors import OptionError
+from lmi_gimc.synthesis import conic, ipm
+
+
+def _random_sdp(seed: int) -> tuple[ipm.StructuredSDP, np.ndarray]:
+    """Blocks with terms in a symmetric and a general matrix variable, two scalars and
+    one dense 2 × 2 block; G0 puts a known x0 strictly inside and q = 𝒜*(Y0) with
+    Y0 ≻ 0, so primal and dual are strictly feasible and the optimum is finite."""
+    rng = np.random.default_rng(seed)
+    m, r, p, q_ = 9, 4, 2, 3
+    shapes = ((r,), (p, q_))
+    nvar = r * (r + 1) // 2 + p * q_ + 2
+
+    def terms():
+        return (ipm.Term(0, rng.standard_normal((r, m)), rng.standard_normal((r, m)), 0.8),
+                ipm.Term(1, rng.standard_normal((p, m)), rng.standard_normal((q_, m)), -1.2),
+                ipm.Term(0, rng.standard_normal((r, m)), rng.standard_normal((r, m)), 0.5))
+
+    def scalars(k):
+        D = rng.standard_normal((2, k, k))
+        return D + D.transpose(0, 2, 1)
+
+    dense = rng.standard_normal((nvar, 2, 2))
+    dense = dense + dense.transpose(0, 2, 1)
+    raw = [ipm.Block(np.zeros((m, m)), terms(), scalars(m)) for _ in range(2)]
+    raw.append(ipm.Block(np.zeros((2, 2)), (), np.zeros((2, 2, 2)), dense))
+    sdp0 = ipm.StructuredSDP(shapes, 2, tuple(raw))
+    x0 = rng.standard_normal(nvar)
+    blocks = []
+    for blk, (_, Gk) in zip(raw, ipm.dense_data(sdp0), strict=True):
+        k = blk.G0.shape[0]
+        blocks.append(ipm.Block(np.eye(k) - np.einsum("k,kij->ij", x0, Gk), blk.terms,
+                                blk.scalars, blk.dense))
+    sdp = ipm.StructuredSDP(shapes, 2, tuple(blocks))
+    q = np.zeros(nvar)
+    for (_, Gk), blk in zip(ipm.dense_data(sdp), blocks, strict=True):
+        k = blk.G0.shape[0]
+        F = rng.standard_normal((k, k))
+        q += np.einsum("kij,ij->k", Gk, F @ F.T / k + np.eye(k))
+    return sdp, q
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_structured_ipm_agrees_with_clarabel_and_meets_its_kkt_conditions(seed):
+    sdp, q = _random_sdp(seed)
+    res = ipm.solve(sdp, q)
+    assert res["status"] == "optimal"
+    data = ipm.dense_data(sdp)
+    sizes = tuple(G0.shape[0] for G0, _ in data)
+    ref, _ = conic.get_sdp(sizes, sdp.nvar, False, conic.DIRECT_CLARABEL)
+    cl = ref.solve(data, conic.DIRECT_CLARABEL, {}, q)
+    assert cl["status"] == "optimal"
+    opt = float(q @ res["x"])
+    # both solvers stop at a relative gap of 1e-8 (Clarabel) and 1e-9 (here)
+    assert abs(opt - float(q @ cl["x"])) <= 1e-6 * max(1.0, abs(opt))
+    x, Y = res["x"], res["duals"]
+    for (G0, Gk), y in zip(data, Y, strict=True):
+        scale = np.linalg.norm(G0) + np.abs(x) @ np.linalg.norm(Gk, axis=(1, 2))
+        assert np.linalg.eigvalsh(G0 + np.einsum("k,kij->ij", x, Gk))[0] >= -1e-8 * scale
+        assert np.linalg.eigvalsh(y)[0] >= -1e-8 * np.abs(y).max()
+    dual_value = -sum(float(np.sum(G0 * y)) for (G0, _), y in zip(data, Y, strict=True))
+    assert abs(opt - dual_value) <= 1e-7 * max(1.0, abs(opt))
+    lhs = sum(np.einsum("kij,ij->k", Gk, y) for (_, Gk), y in zip(data, Y, strict=True))
+    assert np.abs(lhs - q).max() <= 1e-8 * max(1.0, np.abs(q).max())
+
+
+def test_structured_ipm_reports_an_infeasible_program_without_a_solution():
+    # x ≥ 1 and −x ≥ 1: no point satisfies both
+    one = np.ones((1, 1))
+    blocks = (ipm.Block(-one, (), np.ones((1, 1, 1))), ipm.Block(-one, (), -np.ones((1, 1, 1))))
+    res = ipm.solve(ipm.StructuredSDP((), 1, blocks), np.ones(1))
+    assert res["x"] is None and res["status"] not in conic.SOLVED
+
+
+def test_structured_ipm_refuses_an_unknown_option():
+    sdp, q = _random_sdp(0)
+    with pytest.raises(OptionError, match="unknown option 'tolerance'"):
+        ipm.solve(sdp, q, {"tolerance": 1e-3})

@@ -1,0 +1,76 @@
+"""The LMI method on the structured interior point (``interface="ipm"``): the same
+invariants as on Clarabel, on a seeded population and on a plant of the size where
+``interface="auto"`` chooses it."""
+
+from __future__ import annotations
+
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+
+import lmi_gimc as lg
+from lmi_gimc.population import draw_population
+from lmi_gimc.synthesis.lmi import IPM_MIN_STATES, compiled_lmi
+from lmi_gimc.synthesis.riccati import gamma_lower_bound
+
+POPULATION = [p for p in draw_population(80, 12) if p.plant.nstates <= 6][:6]
+SLACK = 1e-9
+
+
+def _design(P, nmeas, ncon, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # a backoff not reached is reported
+        return lg.hinfsyn(P, nmeas, ncon, method="lmi", **kw)
+
+
+def _scaling_plant(n_plant: int, seed: int):
+    """A random stable 2 × 2 plant with the weights of benchmarks/run.py's scaling
+    family (W1 = (s/1.5 + 1)/(s + 1e-3), W2 = 0.1, W3 = 10 (s + 2)/(s + 200))."""
+    rng = np.random.default_rng(seed)
+    poles = -np.logspace(-1, 1.5, n_plant)
+    Q, _ = np.linalg.qr(rng.standard_normal((n_plant, n_plant)))
+    G = ct.ss(Q @ np.diag(poles) @ Q.T, rng.standard_normal((n_plant, 2)),
+              rng.standard_normal((2, n_plant)), np.zeros((2, 2)))
+    s = ct.tf("s")
+    W1 = ct.append(*[ct.ss((s / 1.5 + 1) / (s + 1e-3))] * 2)
+    W3 = ct.append(*[ct.ss(10 * (s + 2) / (s + 200))] * 2)
+    return lg.mixed_sensitivity_plant(G, W1, 0.1 * np.eye(2), W3)
+
+
+def test_auto_interface_chooses_the_structured_ipm_from_its_size_on():
+    big = compiled_lmi(IPM_MIN_STATES, 4, 2, 6, 2)
+    small = compiled_lmi(IPM_MIN_STATES - 1, 4, 2, 6, 2)
+    assert (big.interface, small.interface) == ("ipm", "direct")
+    assert compiled_lmi(IPM_MIN_STATES, 4, 2, 6, 2, interface="direct").interface == "direct"
+    with pytest.raises(lg.LmiGimcError, match="interface must be"):
+        compiled_lmi(4, 1, 1, 1, 1, interface="structured")
+
+
+@pytest.mark.parametrize("p", POPULATION, ids=lambda p: p.name)
+def test_ipm_interface_keeps_the_invariants_on_a_population(p):
+    d = _design(p.plant, p.nmeas, p.ncon, interface="ipm")
+    assert d.info["interface"] == "ipm"
+    assert d.stable and d.verified
+    acc = d.gamma_opt_accuracy
+    assert d.gamma_opt - acc <= d.gamma * (1 + SLACK)
+    assert d.gamma_opt + acc >= gamma_lower_bound(p.plant, p.nmeas, p.ncon)["bound"] * (
+        1 - SLACK)
+    if p.regular:
+        r = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati")
+        assert abs(d.gamma_opt - r.gamma_opt) <= acc + r.gamma_opt_accuracy
+
+
+def test_ipm_design_of_a_20_state_plant_matches_riccati():
+    P = _scaling_plant(16, 3)
+    assert P.nstates == 20
+    d = _design(P, 2, 2)  # interface="auto"
+    assert d.info["interface"] == "ipm"
+    assert d.stable and d.verified
+    r = lg.hinfsyn(P, 2, 2, method="riccati")
+    err = abs(d.gamma_opt - r.gamma_opt)
+    # the issue's requirement on regular problems, and the stated accuracy honest
+    assert err <= 1e-5 * r.gamma_opt
+    assert err <= d.gamma_opt_accuracy + r.gamma_opt_accuracy
+    assert d.gamma_opt - d.gamma_opt_accuracy <= d.gamma * (1 + SLACK)
