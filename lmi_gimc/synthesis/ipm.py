@@ -37,7 +37,7 @@ from ..errors import OptionError
 __all__ = ["Term", "Block", "StructuredSDP", "solve", "dense_data", "OPTIONS"]
 
 OPTIONS: dict[str, Any] = {"max_iter": 100, "tol_gap_rel": 1e-9, "tol_gap_abs": 1e-10,
-                           "tol_feas": 1e-9, "step": 0.98, "verbose": False}
+                           "tol_feas": 1e-9, "step": 0.98}
 """Default options: iteration limit, stopping tolerances (relative gap, absolute gap,
 relative residuals) and the fraction of the way to the cone boundary of each step."""
 
@@ -272,7 +272,6 @@ def _options(options: dict[str, Any] | None) -> dict[str, Any]:
 
 #: refinement steps of each Newton solve
 _REFINE = 2
-_DEBUG = False
 #: an "optimal_inaccurate" end: primal residual, dual residual, complementarity
 #: ⟨Z, Y⟩ / (1 + |qᵀx|); the primal-dual gap is in the report for the caller to judge
 _REDUCED_PRIMAL, _REDUCED_FEAS, _REDUCED_GAP = 1e-7, 1e-4, 1e-5
@@ -374,8 +373,6 @@ def solve(sdp: StructuredSDP, q: np.ndarray, options: dict[str, Any] | None = No
         rgap = gap / (1.0 + abs(pobj) + abs(dobj))
         hist.append({"pobj": pobj, "dobj": dobj, "pres": pres, "dres": dres, "gap": gap,
                      "compl": mu * nm / (1.0 + abs(pobj))})
-        if opts.get("verbose"):
-            print(k, f"{pobj:.10g} {dobj:.10g} pres {pres:.1e} dres {dres:.1e} mu {mu:.1e}")
         if max(pres, dres) <= opts["tol_feas"] and (rgap <= opts["tol_gap_rel"]
                                                     or gap <= opts["tol_gap_abs"]):
             status = "optimal"
@@ -435,8 +432,6 @@ def _iteration(sdp, it: _Iterate, rp, rd, mu: float, frac: float) -> _Iterate | 
     dx, dZ, dY = _direction(sdp, chol, Zi, it, rp, rd, sigma * mu, corr)
     ap, ad = _steps(it, dZ, dY)
     ap, ad = min(1.0, frac * ap), min(1.0, frac * ad)
-    if _DEBUG:
-        print("   steps", f"{ap:.3g} {ad:.3g} sigma {sigma:.2g}")
     if not (math.isfinite(ap) and math.isfinite(ad)) or max(ap, ad) < 1e-12:
         return None
     return _Iterate(it.x + ap * dx, [z + ap * d for z, d in zip(it.Z, dZ, strict=True)],
