@@ -275,6 +275,9 @@ _REFINE = 2
 #: an "optimal_inaccurate" end: primal residual, dual residual, complementarity
 #: ⟨Z, Y⟩ / (1 + |qᵀx|); the primal-dual gap is in the report for the caller to judge
 _REDUCED_PRIMAL, _REDUCED_FEAS, _REDUCED_GAP = 1e-7, 1e-4, 1e-5
+#: the relative primal-dual gap up to which a stalled solve at a feasible primal point is
+#: still returned ("optimal_inaccurate", the gap in the report)
+_STALLED_GAP = 1e-3
 #: iterations without progress (:func:`_stalled`) that end the solve
 _STALL = 5
 
@@ -350,8 +353,9 @@ def solve(sdp: StructuredSDP, q: np.ndarray, options: dict[str, Any] | None = No
     gap and residuals meet the tolerances; ``"optimal_inaccurate"`` when the iterations
     end (limit, or no progress for :data:`_STALL` iterations) at a primal point feasible
     to 1e-7 with complementarity and dual residual small (:data:`_REDUCED_GAP`,
-    :data:`_REDUCED_FEAS`) — the primal-dual gap, which the dual residual times a large
-    ``x`` can dominate, is in the report for the caller to judge;
+    :data:`_REDUCED_FEAS`) or a relative primal-dual gap ≤ :data:`_STALLED_GAP` — the
+    gap, which the dual residual times a large ``x`` can dominate, is in the report for
+    the caller to judge;
     ``"infeasible_inaccurate"`` when the dual iterates grow without the primal residual
     closing (no certificate); ``"solver_error"`` otherwise (``x`` None then).
     """
@@ -379,7 +383,7 @@ def solve(sdp: StructuredSDP, q: np.ndarray, options: dict[str, Any] | None = No
             break
         if pres <= opts["tol_feas"] and hist[-1]["compl"] <= opts["tol_gap_rel"]:
             break  # complementary at a feasible point: the dual residual alone is left
-        if k == opts["max_iter"] or _stalled(hist):
+        if k == opts["max_iter"] or _stalled(hist) or _diverged(hist):
             break
         try:
             step = _iteration(sdp, it, rp, rd, mu, opts["step"])
@@ -390,8 +394,10 @@ def solve(sdp: StructuredSDP, q: np.ndarray, options: dict[str, Any] | None = No
         it = step
     last = hist[-1]
     if status != "optimal":
-        if last["pres"] <= _REDUCED_PRIMAL and last["dres"] <= _REDUCED_FEAS and (
-                last["compl"] <= _REDUCED_GAP):
+        rgap = last["gap"] / (1.0 + abs(last["pobj"]) + abs(last["dobj"]))
+        if last["pres"] <= _REDUCED_PRIMAL and (
+                last["dres"] <= _REDUCED_FEAS and last["compl"] <= _REDUCED_GAP
+                or rgap <= _STALLED_GAP):
             status = "optimal_inaccurate"
         elif last["pres"] > 1e-3 and max(float(np.abs(y).max()) for y in it.Y) > 1e10:
             status = "infeasible_inaccurate"
@@ -414,6 +420,14 @@ def _stalled(hist: list[dict[str, float]]) -> bool:
     old, new = hist[-1 - _STALL], hist[-1]
     moved = abs(new["pobj"] - old["pobj"]) > 1e-9 * (1.0 + abs(new["pobj"]))
     return new["compl"] > 0.5 * old["compl"] and not moved
+
+
+def _diverged(hist: list[dict[str, float]]) -> bool:
+    """The primal residual a thousand times above its lowest value, or the objective
+    beyond 1e12 times its first size: the iterates leave every bounded region."""
+    low = min(h["pres"] for h in hist)
+    big = 1e12 * (1.0 + abs(hist[0]["pobj"]) + abs(hist[0]["dobj"]))
+    return hist[-1]["pres"] > 1e3 * max(low, 1e-10) or abs(hist[-1]["pobj"]) > big
 
 
 def _iteration(sdp, it: _Iterate, rp, rd, mu: float, frac: float) -> _Iterate | None:

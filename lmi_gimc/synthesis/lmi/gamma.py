@@ -382,13 +382,16 @@ def _acceptable(res: dict[str, Any]) -> bool:
 
 
 def _solve_pass(st: Structure, coords, eps: float, solver: str, options: dict,
-                use_cache: bool) -> dict[str, Any]:
+                use_cache: bool, fallback: bool = True) -> dict[str, Any]:
     """One γ pass in ``coords = (L_R, L_S, W)``; a pass that the structured interior
-    point does not finish is solved by Clarabel, and one that Clarabel does not finish is
+    point does not finish is solved by Clarabel (``fallback``: the first pass of a run,
+    or a small problem; elsewhere the run ends with the passes it has, since Clarabel
+    takes minutes per pass at the sizes that use the interior point), and one that
+    Clarabel does not finish is
     retried with its own equilibration toggled, a larger static regularisation, then a
     shorter step (each rescued passes of population problems, see docs/lmi.md)."""
     res = _gamma_pass(st, *coords, eps, solver, options, use_cache)
-    if res["x"] is None and solver == STRUCTURED_IPM:  # the pass again, on Clarabel
+    if res["x"] is None and solver == STRUCTURED_IPM and fallback:  # again, on Clarabel
         res = {**_gamma_pass(st, *coords, eps, DIRECT_CLARABEL, options, use_cache),
                "fallback": res["report"]}
         solver = DIRECT_CLARABEL
@@ -402,6 +405,14 @@ def _solve_pass(st: Structure, coords, eps: float, solver: str, options: dict,
             return {**again, "coords": coords}
     return {**res, "coords": coords}
 
+
+
+#: γ problems up to this many variables fall back to Clarabel on every failed pass
+_FALLBACK_MAX_VARS = 300
+
+
+def _pass_size(st: Structure) -> int:
+    return st.R.r * (st.R.r + 1) // 2 + st.S.r * (st.S.r + 1) // 2 + 1
 
 
 def _rescaled(res: dict[str, Any], congruence: bool, floor: float):
@@ -435,7 +446,8 @@ def _run_passes(st: Structure, base, *, congruence: bool, max_passes: int,
     lower, res, coords = None, {}, base[:3]
     for _ in range(max_passes):
         try:
-            res = _solve_pass(st, coords, **kw)
+            res = _solve_pass(st, coords, **kw, fallback=not solved
+                              or _pass_size(st) <= _FALLBACK_MAX_VARS)
         except SolverError as err:
             if not solved:
                 raise
