@@ -55,11 +55,15 @@ def bare_gamma(P, ny: int, nu: int) -> tuple[float, float, float, str]:
     t0 = time.perf_counter()
     data = prob.get_problem_data(cp.CLARABEL)
     t1 = time.perf_counter()
-    prob.solve(solver=cp.CLARABEL)
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError:
+        return float("nan"), t1 - t0, time.perf_counter() - t1, "Clarabel failed"
     t2 = time.perf_counter()
     del data
     solve = prob.solver_stats.solve_time or (t2 - t1)
-    return float(g.value), t1 - t0, float(solve), prob.status
+    gam = float("nan") if g.value is None else float(g.value)
+    return gam, t1 - t0, float(solve), prob.status
 
 
 def main(argv) -> int:

@@ -34,6 +34,8 @@ def _passes(info) -> tuple[int, str, int, float, float]:
     solve = sum(float(p.get("solve_time") or 0.0) for p in passes)
     idle = 0.0
     for prev, p in zip(passes, passes[1:], strict=False):
+        if p.get("gamma") is None or prev.get("gamma") is None:
+            continue  # a pass without a solution
         if abs(p["gamma"] - prev["gamma"]) <= 1e-5 * abs(prev["gamma"]):
             idle += float(p.get("solve_time") or 0.0)
     text = ", ".join(f"{k} {v}" for k, v in statuses.most_common())
