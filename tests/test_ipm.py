@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from lmi_gimc import errors as lg_errors
 from lmi_gimc.errors import OptionError
 from lmi_gimc.synthesis import conic, ipm
 
@@ -84,3 +85,16 @@ def test_structured_ipm_refuses_an_unknown_option():
     sdp, q = _random_sdp(0)
     with pytest.raises(OptionError, match="unknown option 'tolerance'"):
         ipm.solve(sdp, q, {"tolerance": 1e-3})
+
+
+def test_structured_ipm_stays_within_the_library_errors_on_degenerate_programs():
+    one = np.ones((1, 1))
+    # the second scalar enters no block: a singular Newton system, no traceback
+    blocks = (ipm.Block(one, (), np.array([[[1.0]], [[0.0]]])),)
+    res = ipm.solve(ipm.StructuredSDP((), 2, blocks), np.array([1.0, 0.0]))
+    assert res["status"] in conic.SOLVED + ("solver_error", "infeasible_inaccurate")
+    nan_blocks = (ipm.Block(np.full((1, 1), np.nan), (), np.ones((1, 1, 1))),)
+    res = ipm.solve(ipm.StructuredSDP((), 1, nan_blocks), np.ones(1))
+    assert res["x"] is None
+    with pytest.raises(lg_errors.SolverError, match="no block"):
+        ipm.solve(ipm.StructuredSDP((), 1, ()), np.ones(1))

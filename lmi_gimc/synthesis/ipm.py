@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import OptionError
+from ..errors import OptionError, SolverError
 
 __all__ = ["Term", "Block", "StructuredSDP", "solve", "dense_data", "OPTIONS"]
 
@@ -172,9 +172,10 @@ def _term_pair(t: Term, u: Term, A: np.ndarray, B: np.ndarray, rows, cols) -> np
     and l of u's (``cols``); ``rows``/``cols`` are :func:`_layout` tuples.
 
     With ``k_a = Kᵀe_a`` and ``n_b = Nᵀe_b``, ``G_t(e_a e_bᵀ) = c (k_a n_bᵀ + n_b k_aᵀ)``,
-    so each entry for general basis matrices is a sum of four products of entries of the
-    ``P = V A U'ᵀ`` and ``Q = V' B Uᵀ`` below; the tensor is built by broadcasting and
-    symmetric coordinates add the swapped index pairs (:func:`_gather`).
+    so each entry for general basis matrices is a sum of four products of entries of
+    ``N A K'ᵀ``, ``N A N'ᵀ``, ``K A K'ᵀ``, ``K A N'ᵀ`` with ``N' B Kᵀ``, ``K' B Kᵀ``,
+    ``N' B Nᵀ``, ``K' B Nᵀ`` (primes: u's factors); the tensor is built by broadcasting
+    and symmetric coordinates add the swapped index pairs (:func:`_gather`).
     """
     KA, NA = t.K @ A, t.N @ A
     BK, BN = B @ u.K.T, B @ u.N.T
@@ -291,8 +292,7 @@ class _Iterate:
 
 def _start(sdp: StructuredSDP, q: np.ndarray) -> _Iterate:
     """``x = 0``, ``Z = ζ I``, ``Y = η I``: ζ ten times the constants' largest entry,
-    η ten times the objective's (against SDPT3's start, which also weighs the
-    coefficients' norms: fewer failed passes on the γ problems, docs/lmi.md)."""
+    η ten times the objective's (docs/lmi.md compares SDPT3's start)."""
     scale_b = max([1.0] + [float(np.abs(b.G0).max(initial=0.0)) for b in sdp.blocks])
     zeta = 10.0 * scale_b
     eta = 10.0 * max(1.0, float(np.abs(q).max(initial=0.0)))
@@ -326,10 +326,11 @@ def _steps(it: _Iterate, dZ, dY) -> tuple[float, float]:
 def _factor(M: np.ndarray):
     """Cholesky of the Schur complement, with a static regularisation if it is needed."""
     d = np.abs(np.diag(M))
+    floor = 1e-14 * max(1.0, float(d.max(initial=0.0)))
     reg = 0.0
     for _ in range(6):
         try:
-            return sla.cho_factor(M + reg * np.diag(np.maximum(d, 1e-300)), lower=True,
+            return sla.cho_factor(M + reg * np.diag(np.maximum(d, floor)), lower=True,
                                   check_finite=False)
         except np.linalg.LinAlgError:
             reg = 1e-14 if reg == 0.0 else reg * 100.0
@@ -349,67 +350,93 @@ def solve(sdp: StructuredSDP, q: np.ndarray, options: dict[str, Any] | None = No
           ) -> dict[str, Any]:
     """Solve the structured SDP for the objective ``qᵀx`` (options: :data:`OPTIONS`).
 
-    Returns the conic layer's result dict; ``status`` is ``"optimal"`` when the relative
-    gap and residuals meet the tolerances; ``"optimal_inaccurate"`` when the iterations
-    end (limit, or no progress for :data:`_STALL` iterations) at a primal point feasible
-    to 1e-7 with complementarity and dual residual small (:data:`_REDUCED_GAP`,
-    :data:`_REDUCED_FEAS`) or a relative primal-dual gap ≤ :data:`_STALLED_GAP` — the
-    gap, which the dual residual times a large ``x`` can dominate, is in the report for
-    the caller to judge;
+    Returns the conic layer's result dict. ``status``: ``"optimal"`` when the relative
+    gap and the residuals meet the tolerances; ``"optimal_inaccurate"`` when the
+    iterations end otherwise (the limit, no progress for :data:`_STALL` iterations,
+    diverging iterates, a failed factorisation) at an iterate — the best one seen —
+    whose primal residual is at most 1e-7 of the data's size, whose dual residual is at
+    most :data:`_REDUCED_FEAS`, and whose complementarity is at most
+    :data:`_REDUCED_GAP` or relative primal-dual gap at most :data:`_STALLED_GAP` (the
+    report has the gap, the complementarity and both residuals for the caller to judge);
     ``"infeasible_inaccurate"`` when the dual iterates grow without the primal residual
     closing (no certificate); ``"solver_error"`` otherwise (``x`` None then).
     """
     opts = _options(options)
+    if not sdp.blocks:
+        raise SolverError("the structured SDP has no block", status="solver_error")
     t0 = time.perf_counter()
     q = np.asarray(q, dtype=float)
     it = _start(sdp, q)
-    bnorm = 1.0 + max(float(np.abs(b.G0).max(initial=0.0)) for b in sdp.blocks)
-    cnorm = 1.0 + float(np.abs(q).max(initial=0.0))
-    nm = sum(b.G0.shape[0] for b in sdp.blocks)
     hist: list[dict[str, float]] = []
+    best: tuple[float, _Iterate, dict[str, float]] | None = None
     status = "solver_error"
     for k in range(int(opts["max_iter"]) + 1):
-        rp, rd, pobj, dobj = _measures(sdp, q, it)
-        mu = sum(float(np.sum(z * y)) for z, y in zip(it.Z, it.Y, strict=True)) / nm
-        pres = max(float(np.abs(r).max(initial=0.0)) for r in rp) / bnorm
-        dres = float(np.abs(rd).max(initial=0.0)) / cnorm
-        gap = abs(pobj - dobj)
-        rgap = gap / (1.0 + abs(pobj) + abs(dobj))
-        hist.append({"pobj": pobj, "dobj": dobj, "pres": pres, "dres": dres, "gap": gap,
-                     "compl": mu * nm / (1.0 + abs(pobj))})
-        if max(pres, dres) <= opts["tol_feas"] and (rgap <= opts["tol_gap_rel"]
-                                                    or gap <= opts["tol_gap_abs"]):
+        rp, rd, h = _measure(sdp, q, it)
+        hist.append(h)
+        if best is None or _merit(h) <= best[0]:
+            best = (_merit(h), it, h)
+        if _converged(h, opts):
             status = "optimal"
             break
-        if pres <= opts["tol_feas"] and hist[-1]["compl"] <= opts["tol_gap_rel"]:
-            break  # complementary at a feasible point: the dual residual alone is left
-        if k == opts["max_iter"] or _stalled(hist) or _diverged(hist):
-            break
+        if (h["pres"] <= opts["tol_feas"] and h["compl"] <= opts["tol_gap_rel"]
+                or k == opts["max_iter"] or _stalled(hist) or _diverged(hist)):
+            break  # at a feasible complementary point only the dual residual is left
         try:
-            step = _iteration(sdp, it, rp, rd, mu, opts["step"])
-        except np.linalg.LinAlgError:
+            step = _iteration(sdp, it, rp, rd, h["mu"], opts["step"])
+        except (np.linalg.LinAlgError, ValueError):  # a singular or non-finite system
             break
         if step is None:
             break
         it = step
-    last = hist[-1]
     if status != "optimal":
-        rgap = last["gap"] / (1.0 + abs(last["pobj"]) + abs(last["dobj"]))
-        if last["pres"] <= _REDUCED_PRIMAL and (
-                last["dres"] <= _REDUCED_FEAS and last["compl"] <= _REDUCED_GAP
-                or rgap <= _STALLED_GAP):
-            status = "optimal_inaccurate"
-        elif last["pres"] > 1e-3 and max(float(np.abs(y).max()) for y in it.Y) > 1e10:
-            status = "infeasible_inaccurate"
+        _, it, h = best
+        status = _classify(h, it)
     ok = status in ("optimal", "optimal_inaccurate")
+    report = {"solver": "structured IPM", "iterations": len(hist) - 1, "status": status,
+              "primal_objective": h["pobj"], "dual_objective": h["dobj"],
+              "primal_residual": h["pres"], "dual_residual": h["dres"], "gap": h["gap"],
+              "relative_gap": h["rgap"], "complementarity": h["compl"]}
     return {"status": status, "x": it.x.copy() if ok else None,
             "duals": [y.copy() for y in it.Y] if ok else None,
-            "compile_time": 0.0, "solve_time": time.perf_counter() - t0,
-            "report": {"solver": "structured IPM", "iterations": len(hist) - 1,
-                       "status": status, "primal_objective": last["pobj"],
-                       "dual_objective": last["dobj"],
-                       "primal_residual": last["pres"], "dual_residual": last["dres"],
-                       "gap": last["gap"]}}
+            "compile_time": 0.0, "solve_time": time.perf_counter() - t0, "report": report}
+
+
+def _measure(sdp, q, it: _Iterate):
+    """Residuals and the figures of the stopping rules at ``it``."""
+    rp, rd, pobj, dobj = _measures(sdp, q, it)
+    nm = sum(b.G0.shape[0] for b in sdp.blocks)
+    bnorm = 1.0 + max(float(np.abs(b.G0).max(initial=0.0)) for b in sdp.blocks)
+    mu = sum(float(np.sum(z * y)) for z, y in zip(it.Z, it.Y, strict=True)) / nm
+    gap = abs(pobj - dobj)
+    h = {"pobj": pobj, "dobj": dobj, "mu": mu, "gap": gap,
+         "pres": max(float(np.abs(r).max(initial=0.0)) for r in rp) / bnorm,
+         "dres": float(np.abs(rd).max(initial=0.0)) / (1.0 + float(np.abs(q).max(
+             initial=0.0))),
+         "rgap": gap / (1.0 + abs(pobj) + abs(dobj)), "compl": mu * nm / (1.0 + abs(pobj))}
+    return rp, rd, h
+
+
+def _converged(h: dict[str, float], opts: dict[str, Any]) -> bool:
+    return max(h["pres"], h["dres"]) <= opts["tol_feas"] and (
+        h["rgap"] <= opts["tol_gap_rel"] or h["gap"] <= opts["tol_gap_abs"])
+
+
+def _merit(h: dict[str, float]) -> float:
+    """Which iterate to return when the solve does not converge: a primal-feasible one
+    first, then the smallest of gap, complementarity and dual residual."""
+    if not all(math.isfinite(v) for v in h.values()):
+        return math.inf
+    spread = max(min(h["rgap"], h["compl"]), h["dres"])
+    return spread if h["pres"] <= _REDUCED_PRIMAL else 1.0 + h["pres"] + spread
+
+
+def _classify(h: dict[str, float], it: _Iterate) -> str:
+    if h["pres"] <= _REDUCED_PRIMAL and h["dres"] <= _REDUCED_FEAS and (
+            h["compl"] <= _REDUCED_GAP or h["rgap"] <= _STALLED_GAP):
+        return "optimal_inaccurate"
+    if h["pres"] > 1e-3 and max(float(np.abs(y).max()) for y in it.Y) > 1e10:
+        return "infeasible_inaccurate"
+    return "solver_error"
 
 
 def _stalled(hist: list[dict[str, float]]) -> bool:
@@ -446,7 +473,8 @@ def _iteration(sdp, it: _Iterate, rp, rd, mu: float, frac: float) -> _Iterate | 
     dx, dZ, dY = _direction(sdp, chol, Zi, it, rp, rd, sigma * mu, corr)
     ap, ad = _steps(it, dZ, dY)
     ap, ad = min(1.0, frac * ap), min(1.0, frac * ad)
-    if not (math.isfinite(ap) and math.isfinite(ad)) or max(ap, ad) < 1e-12:
+    if not (math.isfinite(ap) and math.isfinite(ad)) or max(ap, ad) < 1e-12 or not (
+            np.all(np.isfinite(dx))):
         return None
     return _Iterate(it.x + ap * dx, [z + ap * d for z, d in zip(it.Z, dZ, strict=True)],
                     [y + ad * d for y, d in zip(it.Y, dY, strict=True)])

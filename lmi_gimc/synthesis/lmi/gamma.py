@@ -387,9 +387,9 @@ def _solve_pass(st: Structure, coords, eps: float, solver: str, options: dict,
     point does not finish is solved by Clarabel (``fallback``: the first pass of a run,
     or a small problem; elsewhere the run ends with the passes it has, since Clarabel
     takes minutes per pass at the sizes that use the interior point), and one that
-    Clarabel does not finish is
-    retried with its own equilibration toggled, a larger static regularisation, then a
-    shorter step (each rescued passes of population problems, see docs/lmi.md)."""
+    Clarabel does not finish is retried with its own equilibration toggled, a larger
+    static regularisation, then a shorter step (each rescued passes of population
+    problems, see docs/lmi.md)."""
     res = _gamma_pass(st, *coords, eps, solver, options, use_cache)
     if res["x"] is None and solver == STRUCTURED_IPM and fallback:  # again, on Clarabel
         res = {**_gamma_pass(st, *coords, eps, DIRECT_CLARABEL, options, use_cache),
@@ -672,7 +672,9 @@ def gamma_stage(b: PlantBlocks, st: Structure, discrete: bool, *, solver: str,
         opts["max_iter"] = max(int(options.get("max_iter", 400)) * 2,
                                _RETRY_OPTIONS["max_iter"])
         retry = {"first_error": str(err), "first_status": err.status, "options": opts}
-        g = gamma_opt_scaled(b, st, discrete, **g_kw, **{**common, "options": opts})
+        key = DIRECT_CLARABEL if solver_key == STRUCTURED_IPM else solver_key
+        g = gamma_opt_scaled(b, st, discrete, **g_kw,
+                             **{**common, "options": opts, "solver": key})
         # the controller stage faces the same numerics: it uses the retry options too
         return GammaStage(g, retry, opts)
 

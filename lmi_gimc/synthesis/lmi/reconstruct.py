@@ -100,14 +100,17 @@ def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver
 def _solve_either(blocks, structured: ipm.StructuredSDP, nvar: int, solver: str,
                   options: dict, use_cache: bool) -> dict[str, Any]:
     """``solver=STRUCTURED_IPM``: the structured interior point on ``structured``, and
-    Clarabel on the dense ``blocks`` when it does not end solved; else
-    :func:`_solve_affine`."""
-    if solver == STRUCTURED_IPM:
-        res = ipm.solve(structured, unit_objective(nvar))
-        if res["x"] is not None and res["status"] in SOLVED:
-            res["cached"] = False
-            return res
-    return _solve_affine(blocks, nvar, solver, options, use_cache)
+    Clarabel on the dense ``blocks`` when it does not end solved (at every size: a
+    controller stage without a solve fails its level; ``"fallback"`` holds the interior
+    point's report); else :func:`_solve_affine`."""
+    if solver != STRUCTURED_IPM:
+        return _solve_affine(blocks, nvar, solver, options, use_cache)
+    res = ipm.solve(structured, unit_objective(nvar))
+    if res["x"] is not None and res["status"] in SOLVED:
+        res["cached"] = False
+        return res
+    return {**_solve_affine(blocks, nvar, DIRECT_CLARABEL, options, use_cache),
+            "fallback": res["report"]}
 
 
 def _rs_structured(R0: LmiData, S0: LmiData, n: int, blocks, margin_mode: bool

@@ -393,7 +393,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
         :class:`InfeasibleError`.
     solver, solver_options : str, default "CLARABEL"; dict, optional
         Any installed cvxpy SDP solver (``"SCS"``, ``"MOSEK"`` where licensed, ...), and
-        the options passed to it.
+        its options (with ``interface="ipm"``, Clarabel's, for the solves it takes).
     scale : bool, default True
         Balance the plant before building the LMIs (undone in the controller).
     reduced_order_tol : float, default 1e-6
