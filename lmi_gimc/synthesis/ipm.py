@@ -180,7 +180,13 @@ def _term_pair(t: Term, u: Term, A: np.ndarray, B: np.ndarray, rows, cols) -> np
     KA, NA = t.K @ A, t.N @ A
     BK, BN = B @ u.K.T, B @ u.N.T
     if rows[1] is not None and cols[1] is not None:
-        return (t.c * u.c) * _gather(_symmetric_pair(t, u, KA, NA, BK, BN), rows, cols)
+        U = _symmetric_pair(t, u, KA, NA, BK, BN).ravel()
+        *idx, weights = _swap_index(t.K.shape[0], u.K.shape[0])
+        out = np.take(U, idx[0])
+        for k in idx[1:]:
+            out += np.take(U, k)
+        out *= weights
+        return (t.c * u.c) * out
     Q1, Q2 = (t.K @ BN).T, (t.K @ BK).T        # N' B Kᵀ, K' B Kᵀ
     Q3, Q4 = (t.N @ BN).T, (t.N @ BK).T        # N' B Nᵀ, K' B Nᵀ
     F = (Q1.T[:, None, None, :] * (NA @ u.K.T)[None, :, :, None]
@@ -192,15 +198,34 @@ def _term_pair(t: Term, u: Term, A: np.ndarray, B: np.ndarray, rows, cols) -> np
 
 
 def _symmetric_pair(t: Term, u: Term, KA, NA, BK, BN) -> np.ndarray:
-    """The tensor of :func:`_term_pair` for two symmetric variables, up to the swaps
-    that :func:`_gather` adds: relabelling the swapped indices turns each of the four
-    products into ``P_i[b, c]·Q_i[a, d]``, so one product over the stacked ``i``
-    (a matrix product with inner size 4) gives it, indexed ``[(a, d), (b, c)]``."""
+    """The tensor of :func:`_term_pair` for two symmetric variables, up to the swapped
+    index pairs that :func:`_swap_index` adds: relabelling the swapped indices turns each
+    of the four products into ``P_i[b, c]·Q_i[a, d]``, so one product over the stacked
+    ``i`` (a matrix product with inner size 4) gives it, indexed ``[(a, d), (b, c)]``."""
     P = np.stack([NA @ u.K.T, NA @ u.N.T, KA @ u.K.T, KA @ u.N.T])
     Q = np.stack([t.K @ BN, t.K @ BK, t.N @ BN, t.N @ BK])
     rt, ru = P.shape[1], P.shape[2]
-    U = Q.reshape(4, rt * ru).T @ P.reshape(4, rt * ru)
-    return U.reshape(rt, ru, rt, ru).transpose(0, 2, 3, 1).reshape(rt * rt, ru * ru)
+    return Q.reshape(4, rt * ru).T @ P.reshape(4, rt * ru)
+
+
+@lru_cache(maxsize=8)
+def _swap_index(rt: int, ru: int) -> tuple[np.ndarray, ...]:
+    """Flat indices into ``U[(a, d), (b, c)]`` of :func:`_symmetric_pair` of the four
+    swapped index pairs, for the coordinates ``(a ≤ b)`` of t's and ``(c ≤ d)`` of u's
+    variable (``U[(a,d),(b,c)] + U[(b,d),(a,c)] + U[(a,c),(b,d)] + U[(b,c),(a,d)]``),
+    and the coordinates' weights (½ for each diagonal coordinate)."""
+    a, b = (v[:, None] for v in np.triu_indices(rt))
+    c, d = (v[None, :] for v in np.triu_indices(ru))
+    dtype = np.int32 if rt * ru * rt * ru < 2**31 else np.int64
+
+    def flat(i, j, k, l_):
+        return (((i * ru + j) * rt + k) * ru + l_).astype(dtype)
+
+    weights = np.where(a == b, 0.5, 1.0) * np.where(c == d, 0.5, 1.0)
+    out = (flat(a, d, b, c), flat(b, d, a, c), flat(a, c, b, d), flat(b, c, a, d), weights)
+    for v in out:
+        v.setflags(write=False)
+    return out
 
 
 @lru_cache(maxsize=64)
