@@ -53,17 +53,14 @@ def bare_gamma(P, ny: int, nu: int) -> tuple[float, float, float, str]:
             cp.bmat([[R, np.eye(n)], [np.eye(n), S]]) >> 0]
     prob = cp.Problem(cp.Minimize(g), cons)
     t0 = time.perf_counter()
-    data = prob.get_problem_data(cp.CLARABEL)
-    t1 = time.perf_counter()
     try:
         prob.solve(solver=cp.CLARABEL)
-    except cp.error.SolverError:
-        return float("nan"), t1 - t0, time.perf_counter() - t1, "Clarabel failed"
-    t2 = time.perf_counter()
-    del data
-    solve = prob.solver_stats.solve_time or (t2 - t1)
+    except cp.error.SolverError:  # no solver_stats: the whole time is reported as solve
+        return float("nan"), 0.0, time.perf_counter() - t0, "Clarabel failed"
+    total = time.perf_counter() - t0
+    solve = float(prob.solver_stats.solve_time or total)
     gam = float("nan") if g.value is None else float(g.value)
-    return gam, t1 - t0, float(solve), prob.status
+    return gam, total - solve, solve, prob.status
 
 
 def main(argv) -> int:

@@ -392,11 +392,14 @@ def solve(sdp: StructuredSDP, q: np.ndarray, options: dict[str, Any] | None = No
     t0 = time.perf_counter()
     q = np.asarray(q, dtype=float)
     it = _start(sdp, q)
+    scale = (sum(b.G0.shape[0] for b in sdp.blocks),
+             1.0 + max(float(np.abs(b.G0).max(initial=0.0)) for b in sdp.blocks),
+             1.0 + float(np.abs(q).max(initial=0.0)))
     hist: list[dict[str, float]] = []
     best: tuple[float, _Iterate, dict[str, float]] | None = None
     status = "solver_error"
     for k in range(int(opts["max_iter"]) + 1):
-        rp, rd, h = _measure(sdp, q, it)
+        rp, rd, h = _measure(sdp, q, it, scale)
         hist.append(h)
         if best is None or _merit(h) <= best[0]:
             best = (_merit(h), it, h)
@@ -426,17 +429,16 @@ def solve(sdp: StructuredSDP, q: np.ndarray, options: dict[str, Any] | None = No
             "compile_time": 0.0, "solve_time": time.perf_counter() - t0, "report": report}
 
 
-def _measure(sdp, q, it: _Iterate):
-    """Residuals and the figures of the stopping rules at ``it``."""
+def _measure(sdp, q, it: _Iterate, scale: tuple[int, float, float]):
+    """Residuals and the figures of the stopping rules at ``it``; ``scale`` is the total
+    block size and the sizes the primal and dual residuals are relative to."""
     rp, rd, pobj, dobj = _measures(sdp, q, it)
-    nm = sum(b.G0.shape[0] for b in sdp.blocks)
-    bnorm = 1.0 + max(float(np.abs(b.G0).max(initial=0.0)) for b in sdp.blocks)
+    nm, bnorm, cnorm = scale
     mu = sum(float(np.sum(z * y)) for z, y in zip(it.Z, it.Y, strict=True)) / nm
     gap = abs(pobj - dobj)
     h = {"pobj": pobj, "dobj": dobj, "mu": mu, "gap": gap,
          "pres": max(float(np.abs(r).max(initial=0.0)) for r in rp) / bnorm,
-         "dres": float(np.abs(rd).max(initial=0.0)) / (1.0 + float(np.abs(q).max(
-             initial=0.0))),
+         "dres": float(np.abs(rd).max(initial=0.0)) / cnorm,
          "rgap": gap / (1.0 + abs(pobj) + abs(dobj)), "compl": mu * nm / (1.0 + abs(pobj))}
     return rp, rd, h
 

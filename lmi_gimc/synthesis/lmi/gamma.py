@@ -85,20 +85,20 @@ def _gamma_blocks(st: Structure, LR: np.ndarray, LS: np.ndarray,
 
 
 def _gamma_structured(st: Structure, LR: np.ndarray, LS: np.ndarray, W: list[np.ndarray],
-                      eps: float) -> ipm.StructuredSDP:
-    """The congruent data of :func:`_gamma_blocks` in the structured form of
-    :mod:`lmi_gimc.synthesis.ipm` (same variables, same blocks, same order)."""
+                      constants: list[np.ndarray]) -> ipm.StructuredSDP:
+    """The congruent γ problem of :func:`_gamma_blocks` in the structured form of
+    :mod:`lmi_gimc.synthesis.ipm`: the same variables and blocks in the same order, with
+    the blocks' constants as given (those of the dense data solved)."""
     blocks: list[ipm.Block] = []
-    ws = iter(W)
+    ws, cs = iter(W), iter(constants)
 
     def add(lmi: LmiData, group: int | None, L: np.ndarray | None):
         if lmi.m == 0:
             return
         w = next(ws)
-        G0 = -lmi.Psi_c - strict_margin(eps, lmi.Psi_c, lmi.Psi_g) * np.eye(lmi.m)
         terms = () if group is None else tuple(
             ipm.Term(group, L.T @ K @ w, L.T @ N @ w, -c) for K, N, c in lmi.terms)
-        blocks.append(ipm.Block(w.T @ G0 @ w, terms, (-(w.T @ lmi.Psi_g @ w))[None]))
+        blocks.append(ipm.Block(next(cs), terms, (-(w.T @ lmi.Psi_g @ w))[None]))
 
     rR, rS = st.R.r, st.S.r
     if rR:
@@ -110,15 +110,11 @@ def _gamma_structured(st: Structure, LR: np.ndarray, LS: np.ndarray, W: list[np.
     mC = rR + rS
     if mC:
         w = next(ws)
-        H = st.R.U.T @ st.S.U if rR else np.zeros((0, rS))
-        C0 = np.zeros((mC, mC))
-        C0[:rR, rR:] = H
-        C0[rR:, :rR] = H.T
         ER = np.hstack([LR.T, np.zeros((rR, rS))]) @ w
         ES = np.hstack([np.zeros((rS, rR)), LS.T]) @ w
         terms = tuple(t for t, r in ((ipm.Term(0, ER, ER, 0.5), rR),
                                      (ipm.Term(1, ES, ES, 0.5), rS)) if r)
-        blocks.append(ipm.Block(w.T @ C0 @ w, terms, np.zeros((1, mC, mC))))
+        blocks.append(ipm.Block(next(cs), terms, np.zeros((1, mC, mC))))
     return ipm.StructuredSDP(((rR,), (rS,)), 1, tuple(blocks))
 
 
@@ -216,10 +212,7 @@ def _gamma_pass(st: Structure, LR: np.ndarray, LS: np.ndarray, W: list[np.ndarra
     else:
         solved = [(G0 - M, Gk) for (G0, Gk), M in zip(data, margin, strict=True)]
     if solver == STRUCTURED_IPM:
-        struct = _gamma_structured(st, LR, LS, W, eps)
-        struct = ipm.StructuredSDP(struct.shapes, struct.nscalar, tuple(
-            ipm.Block(G0, blk.terms, blk.scalars)
-            for blk, (G0, _) in zip(struct.blocks, solved, strict=True)))
+        struct = _gamma_structured(st, LR, LS, W, [G0 for G0, _ in solved])
         res = ipm.solve(struct, unit_objective(nvar) if q is None else q)
         res["cached"] = False
     else:
