@@ -74,3 +74,21 @@ def test_ipm_design_of_a_20_state_plant_matches_riccati():
     assert err <= 1e-5 * r.gamma_opt
     assert err <= d.gamma_opt_accuracy + r.gamma_opt_accuracy
     assert d.gamma_opt - d.gamma_opt_accuracy <= d.gamma * (1 + SLACK)
+    # a second run starts from the first run's first pass, not from a new solve of it
+    passes = d.info["gamma_passes"]
+    reused = [p for p in passes if p.get("note", "").startswith("the first run's first pass")]
+    assert reused and all(p["gamma"] == passes[0]["gamma"]
+                          and p["solve_time"] == passes[0]["solve_time"] for p in reused)
+
+
+def test_certified_bracket_of_a_20_state_plant_holds_the_riccati_optimum_tightly():
+    """The certified bracket around the Riccati optimum and 1.2e-5 wide: the lower end
+    from the better of the unscaled and the Jacobi-scaled dual repairs, the upper from
+    the pass whose solution has the least rounding allowance."""
+    P = _scaling_plant(16, 0)
+    d = _design(P, 2, 2)
+    r = lg.hinfsyn(P, 2, 2, method="riccati")
+    b = d.info["gamma_bounds"]
+    assert b["lower"] <= r.gamma_opt * (1 + SLACK) <= b["upper"] * (1 + 2 * SLACK)
+    assert b["upper"] - b["lower"] <= 1.2e-5 * r.gamma_opt
+    assert d.gamma_opt_accuracy <= 1.2e-5 * d.gamma_opt

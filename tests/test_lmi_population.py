@@ -278,6 +278,20 @@ def test_walk_restarts_when_every_level_fails(seed):
     assert d.gamma_target <= 1.05 * d.gamma_opt
 
 
+@pytest.mark.parametrize("seed", [100225, 100445])
+def test_a_candidate_just_below_the_certified_lower_bound_is_reported(seed):
+    """Campaign draws whose converged pass lies 1e-8 … 4e-8 relative below a certified
+    lower bound (its primal point is feasible to the solver's tolerance only): that pass
+    is reported, clipped to the bound, and not a first pass 1.5e-3 … 4e-3 above the
+    optimum."""
+    p = draw_problem(seed)
+    d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="lmi")
+    ric = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati")
+    assert d.info["gamma_certified"]
+    assert abs(d.gamma_opt - ric.gamma_opt) <= REL_TOL * ric.gamma_opt
+    assert d.gamma_opt - d.gamma_opt_accuracy <= ric.gamma * (1 + SLACK)
+
+
 @pytest.mark.parametrize("seed", [100005, 100027, 100102])
 def test_reported_gamma_is_the_lowest_candidate_in_the_bracket(seed):
     """Campaign draws (fad7666) where the candidate of the run with the narrower bracket

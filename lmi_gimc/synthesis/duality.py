@@ -21,6 +21,8 @@ import numpy as np
 
 __all__ = ["Part", "repair_duals"]
 
+#: relative singular-value cut of the scaled least-squares correction
+_RCOND = 1e-15
 #: sign of each kind of constraint's term in the Lagrangian
 _SIGN = {"psd": -1.0, "le": 1.0, "eq": 1.0}
 
@@ -67,21 +69,36 @@ def _moved(kind: str, W: np.ndarray, base: np.ndarray, y: np.ndarray):
     return base + step, math.inf
 
 
-def repair_duals(parts: list[Part], c: np.ndarray) -> tuple[float, float, np.ndarray]:
-    """``(bound, least cone eigenvalue of the moved duals, coefficients left)`` for
-    ``minimise cᵀx`` over ``parts`` (module docstring)."""
-    cols = [(kind, *_correction(kind, G, dual, shape), E0, G)
-            for kind, E0, G, dual, shape in parts]
-    r = np.array(c, dtype=float)
-    for kind, W, base, _, G in cols:
-        if kind == "psd":  # ⟨E_k, FFᵀ⟩ = tr(Fᵀ E_k F)
-            r -= W @ np.eye(base.shape[1]).ravel()
-        else:
-            r += _SIGN[kind] * (G.T @ base)
-    M = sum(W @ W.T for _, W, *_ in cols)
-    y = np.linalg.lstsq(M, r, rcond=None)[0]
+def _least_squares(M: np.ndarray, r: np.ndarray, scaled: bool) -> np.ndarray:
+    """Least-squares ``y`` of ``M y = r`` (M symmetric positive semidefinite) through the
+    eigenvalues of ``D M D``, refined twice; ``scaled``: ``D`` makes the diagonal one and
+    eigenvalues below :data:`_RCOND` of the largest are cut (the variables'
+    coefficients can span decades, which an unscaled solve truncates), else ``D = I``
+    and the cut is LAPACK's least-squares default, ``ε·size``."""
+    diag = np.diag(M)
+    d = 1.0 / np.sqrt(np.where(diag > 0, diag, 1.0)) if scaled else np.ones(diag.size)
+    Ms = M * d[:, None] * d[None, :]
+    rcond = _RCOND if scaled else np.finfo(float).eps * max(diag.size, 1)
+    try:
+        lam, V = np.linalg.eigh(Ms)
+        keep = lam > rcond * max(float(lam[-1]) if lam.size else 0.0,
+                                 np.finfo(float).tiny)
+        V, lam = V[:, keep], lam[keep]
+
+        def solve(v: np.ndarray) -> np.ndarray:
+            return d * (V @ ((V.T @ (d * v)) / lam))
+    except np.linalg.LinAlgError:  # no convergence: the SVD-based least squares
+        def solve(v: np.ndarray) -> np.ndarray:
+            return d * np.linalg.lstsq(Ms, d * v, rcond=rcond)[0]
+
+    y = solve(r)
     for _ in range(2):  # iterative refinement of the least-squares solution
-        y += np.linalg.lstsq(M, r - M @ y, rcond=None)[0]
+        y += solve(r - M @ y)
+    return y
+
+
+def _lagrangian(cols, c: np.ndarray, y: np.ndarray) -> tuple[float, float, np.ndarray]:
+    """``(bound, least cone eigenvalue, coefficients left)`` of the duals moved by y."""
     bound, left, worst = 0.0, np.array(c, dtype=float), math.inf
     for kind, W, base, E0, G in cols:
         Z, w = _moved(kind, W, base, y)
@@ -93,3 +110,31 @@ def repair_duals(parts: list[Part], c: np.ndarray) -> tuple[float, float, np.nda
             bound += _SIGN[kind] * float(E0 @ Z)
             left += _SIGN[kind] * (G.T @ Z)
     return bound, worst, left
+
+
+def repair_duals(parts: list[Part], c: np.ndarray, weights: np.ndarray | None = None,
+                 min_eig: float = 0.0) -> tuple[float, float, np.ndarray]:
+    """``(bound, least cone eigenvalue of the moved duals, coefficients left)`` for
+    ``minimise cᵀx`` over ``parts`` (module docstring).
+
+    The correction is solved unscaled and Jacobi-scaled (:func:`_least_squares`); the one
+    returned keeps its duals' cone eigenvalue at least ``min_eig`` if either does, and
+    then has the larger ``bound − |left|·weights`` (``weights``: a bound on ``|x|`` at the
+    optimum, ones by default)."""
+    cols = [(kind, *_correction(kind, G, dual, shape), E0, G)
+            for kind, E0, G, dual, shape in parts]
+    r = np.array(c, dtype=float)
+    for kind, W, base, _, G in cols:
+        if kind == "psd":  # ⟨E_k, FFᵀ⟩ = tr(Fᵀ E_k F)
+            r -= W @ np.eye(base.shape[1]).ravel()
+        else:
+            r += _SIGN[kind] * (G.T @ base)
+    M = sum(W @ W.T for _, W, *_ in cols)
+    w = np.ones(r.size) if weights is None else np.asarray(weights, dtype=float)
+    best, score = None, None
+    for scaled in (False, True):
+        out = _lagrangian(cols, c, _least_squares(M, r, scaled))
+        key = (out[1] >= min_eig, out[0] - float(np.abs(out[2]) @ w))
+        if best is None or key > score:
+            best, score = out, key
+    return best

@@ -316,15 +316,21 @@ def _upper_bound(st: Structure, LR, LS, W, last: dict[str, Any], base, *, eps: f
     return None, log
 
 
-def _repaired_dual(data, Z: list[np.ndarray], nvar: int) -> tuple[float, float, np.ndarray]:
+def _repaired_dual(data, Z: list[np.ndarray], nvar: int,
+                   weights: np.ndarray) -> tuple[float, float, np.ndarray]:
     """Weak-duality lower bound from approximate duals ``Z`` of ``min γ s.t. G_i(x) ⪰ 0``
     (:func:`..duality.repair_duals`: ``Z_i = F_i F_iᵀ`` moved to ``F_i (I + D_i) F_iᵀ``
     so that the dual constraints hold; valid when ``λ_min(I + D) ≥ 0``).
     Returns ``(bound, min_i λ_min(I + D_i), r)``, r the residual left of the dual
-    constraints (rounding), which enters as ``Σ_k x_k r_k`` at the optimum x."""
+    constraints (rounding), which enters as ``Σ_k x_k r_k`` at the optimum x
+    (``weights``: the bound on ``|x|`` it is taken with)."""
     parts = [("psd", G0, Gk.reshape(nvar, -1).T, z, G0.shape)
              for (G0, Gk), z in zip(data, Z, strict=True)]
-    return repair_duals(parts, unit_objective(nvar))
+    return repair_duals(parts, unit_objective(nvar), weights, _DUAL_MIN_EIG)
+
+
+#: least eigenvalue of ``I + D`` of the moved duals for their bound to count
+_DUAL_MIN_EIG = 1e-3
 
 
 def _lower_bound(st: Structure, res: dict[str, Any],
@@ -340,13 +346,18 @@ def _lower_bound(st: Structure, res: dict[str, Any],
     data0 = _base_data(st, base)
     T = [np.linalg.solve(w0, w) for w0, w in zip(W0, W, strict=True)]
     Z0 = [t @ z @ t.T for t, z in zip(T, res["duals"], strict=True)]
-    bound, lam, left = _repaired_dual(data0, Z0, res["x"].size)
     # the residual left enters as Σ x_k r_k: bounded with ten times the pass's solution
     x = _original_x(st, *res["coords"][:2], res, LR0, LS0)
-    slack = 10.0 * float(np.abs(left) @ np.maximum(np.abs(x), 1.0))
-    log = {"bound": bound - slack, "min_eig": lam, "residual_term": slack}
-    if lam > 1e-3:
-        return bound - slack, log
+    weights = 10.0 * np.maximum(np.abs(x), 1.0)
+    try:
+        bound, lam, left = _repaired_dual(data0, Z0, res["x"].size, weights)
+    except np.linalg.LinAlgError as err:  # an eigensolver that did not converge
+        return None, {"reason": f"dual repair failed: {err}"}
+    slack = float(np.abs(left) @ weights)
+    # γ ≥ 0: a bound below zero says nothing more than zero does
+    log = {"bound": max(bound - slack, 0.0), "min_eig": lam, "residual_term": slack}
+    if lam > _DUAL_MIN_EIG:
+        return log["bound"], log
     return None, log
 
 
@@ -429,40 +440,62 @@ def _pass_record(res: dict[str, Any]) -> dict[str, Any]:
 
 
 def _run_passes(st: Structure, base, *, congruence: bool, max_passes: int,
-                pass_rtol: float, **kw) -> dict[str, Any]:
+                pass_rtol: float, first: dict[str, Any] | None = None,
+                **kw) -> dict[str, Any]:
     """Rescaling passes from the base coordinates until γ changes by ≤ ``pass_rtol``
     relative, or lies that close above the certified lower bound of a pass
-    (:func:`_lower_bound`), or a pass fails. A pass below the certified lower bound
-    (its solution is not feasible) ends the run and is not used."""
+    (:func:`_lower_bound`), or a pass fails. A pass further below a certified lower
+    bound (its own or an earlier one) than ``max(pass_rtol, 1e-6)`` relative is not
+    feasible: it is not used, and the run goes on from its coordinates the first time
+    and ends the second. ``first``: the first
+    pass of an earlier run, which solved the same problem (the base coordinates), taken
+    instead of solving it again."""
     passes: list[dict[str, Any]] = []
     solved: list[dict[str, Any]] = []
-    lower, res, coords = None, {}, base[:3]
+    lower, res, coords, below = None, {}, base[:3], False
     for _ in range(max_passes):
-        try:
-            res = _solve_pass(st, coords, **kw, fallback=not solved
-                              or _pass_size(st) <= _FALLBACK_MAX_VARS)
-        except SolverError as err:
-            if not solved:
-                raise
-            passes.append({"status": err.status, "note": f"solver failed ({err}): stopped"})
-            break
-        passes.append(_pass_record(res))
-        if res["x"] is None or res["status"] not in SOLVED:
-            passes[-1]["note"] = "no solution: stopped"
-            break
-        bound, _ = _lower_bound(st, res, base)
+        if first is not None and not passes:
+            res = {**first, "reused": True}
+            passes.append({**_pass_record(res), "note": "the first run's first pass"})
+            bound = res["lower_bound"]
+        else:
+            try:
+                res = _solve_pass(st, coords, **kw, fallback=not solved
+                                  or _pass_size(st) <= _FALLBACK_MAX_VARS)
+            except SolverError as err:
+                if not solved:
+                    raise
+                passes.append({"status": err.status,
+                               "note": f"solver failed ({err}): stopped"})
+                break
+            passes.append(_pass_record(res))
+            if res["x"] is None or res["status"] not in SOLVED:
+                passes[-1]["note"] = "no solution: stopped"
+                break
+            bound, _ = _lower_bound(st, res, base)
+            res["lower_bound"] = bound
         passes[-1]["lower_bound"] = bound
         gam = res["gamma"]
-        if lower is not None and gam < lower - 1e-9 * abs(lower):
-            passes[-1]["note"] = "below the certified lower bound: stopped"
-            break
         if bound is not None:
             lower = bound if lower is None else max(lower, bound)
+        # further below a certified lower bound (its own or an earlier pass's) than the
+        # passes' tolerance: infeasible beyond the solver's tolerance; not used, and its
+        # coordinates serve the next pass, once
+        if lower is not None and gam < lower - max(pass_rtol, 1e-6) * abs(lower):
+            if below:
+                passes[-1]["note"] = "below the certified lower bound: stopped"
+                break
+            passes[-1]["note"] = "below the certified lower bound: not used"
+            below = True
+            coords = _rescaled(res, congruence, 1e-2)
+            continue
         res["index"] = len(passes) - 1
         solved.append(res)
         tol = pass_rtol * abs(gam)
+        # next to the certified lower bound, not below it (a pass below it has no
+        # certified upper bound near: the next pass may give one)
         if len(solved) > 1 and solved[-2]["gamma"] - gam <= tol or (
-                lower is not None and gam - lower <= tol):
+                lower is not None and -1e-9 * abs(lower) <= gam - lower <= tol):
             passes[-1]["note"] = "converged"
             break
         coords = _rescaled(res, congruence, 1e-2)
@@ -477,8 +510,10 @@ def _select(solved: list[dict[str, Any]], pass_rtol: float,
     1e-5)``), with ``max(|primal − dual|, change to its neighbours, distance down to the
     lowest unconfirmed acceptable pass, max(pass_rtol, 1e-6)·γ)``."""
     confirm_rtol = max(10.0 * pass_rtol, 1e-5)
-    if lower is not None:  # a pass below a certified lower bound is not feasible
-        solved = [r for r in solved if r["gamma"] >= lower - 1e-9 * abs(lower)] or solved
+    if lower is not None:  # a pass further below a certified lower bound than the
+        # passes' tolerance is not feasible
+        floor = max(pass_rtol, 1e-6) * abs(lower)
+        solved = [r for r in solved if r["gamma"] >= lower - floor] or solved
 
     def confirmed(j: int) -> bool:
         r = solved[j]
@@ -504,15 +539,51 @@ def _select(solved: list[dict[str, Any]], pass_rtol: float,
     return best, acc
 
 
-def _certified_candidate(cands: list[dict[str, Any]], lower: float,
-                         upper: float) -> dict[str, Any]:
+def _least_allowance(st: Structure, solved: list[dict[str, Any]], base) -> dict[str, Any]:
+    """The solved pass whose solution has the least rounding allowance in the base
+    coordinates (the margins of :func:`_upper_bound` are four of those allowances; the
+    passes after the first let R and S grow along directions γ does not see)."""
+    LR0, LS0 = base[:2]
+    data0 = _base_data(st, base)
+    return min(solved, key=lambda r: max(_rounding_allowance(
+        data0, _original_x(st, *r["coords"][:2], r, LR0, LS0))))
+
+
+def _run_upper(st: Structure, run: dict[str, Any], base, lower: float | None,
+               bounds: dict[int, float | None], ulogs: list, first, kw) -> float | None:
+    """The upper bound of a run: :func:`_upper_bound` from its candidate; when that
+    leaves the bracket wider than 1e-5 relative with the upper side the wider, also from
+    the pass of :func:`_least_allowance` (the smaller is kept). ``bounds`` holds the
+    bounds solved so far by pass (a second run's first pass is the first run's)."""
+    def bound_from(r):
+        key = id(first) if r.get("reused") else id(r)
+        if key not in bounds:
+            bounds[key], ulog = _upper_bound(st, *r["coords"], r, base, **kw)
+            ulogs.append(ulog)
+        return bounds[key]
+
+    cand = run["candidate"]
+    if cand is None:
+        return None
+    u = bound_from(cand)
+    g = cand["gamma"]
+    if lower is not None and u is not None and (u - lower <= 1e-5 * abs(u)
+                                                or u - g <= g - lower):
+        return u
+    other = bound_from(_least_allowance(st, run["solved"], base))
+    return min((v for v in (u, other) if v is not None), default=None)
+
+
+def _certified_candidate(cands: list[dict[str, Any]], lower: float, upper: float,
+                         rtol: float) -> dict[str, Any]:
     """The candidate reported inside the certified ``[lower, upper]``: the lowest one
-    that lies in it (a pass's γ is that of a primal point, feasible to the solver's
-    tolerance, so it errs upward), else the candidate of the run whose own bracket is
+    that lies in it, or at most ``rtol`` relative below it (a pass's γ is that of a
+    primal point, feasible to the solver's tolerance, so it errs upward, and below the
+    bound by that tolerance at most), else the candidate of the run whose own bracket is
     narrowest."""
     slack = 1e-12 * abs(upper)
     inside = [run["candidate"] for run in cands
-              if lower - slack <= run["candidate"]["gamma"] <= upper + slack]
+              if lower - rtol * abs(lower) <= run["candidate"]["gamma"] <= upper + slack]
     if inside:
         return min(inside, key=lambda r: r["gamma"])
     return min(cands, key=lambda run: (run["upper"] if run["upper"] is not None
@@ -528,32 +599,30 @@ def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cac
 
     Passes start from equilibrated coordinates (:func:`_equilibrate`) and rescale the
     variables and the blocks' slacks; when the certified bounds are not within 1e-5
-    relative, a second run rescales the variables only. Each run's candidate is its last
-    acceptable pass (:func:`_acceptable`), whose coordinates also give the upper bound;
-    γ_opt is a candidate (:func:`_certified_candidate`) clipped into ``[lower, upper]``,
-    and the accuracy its distance to the farther bound (at least
-    ``max(pass_rtol, 1e-6)·γ``). Without both bounds the passes' own estimate
-    (:func:`_select`) is used, widened to any bound there is."""
+    relative, a second run rescales the variables only (its first pass is the first
+    run's). Each run's candidate is its last acceptable pass (:func:`_acceptable`), and
+    its upper bound that of :func:`_run_upper`; γ_opt is a candidate
+    (:func:`_certified_candidate`) clipped into ``[lower, upper]``, and the accuracy its
+    distance to the farther bound (at least ``max(pass_rtol, 1e-6)·γ``). Without both
+    bounds the passes' own estimate (:func:`_select`) is used, widened to any bound
+    there is."""
     base = _equilibrate(st)
     base = (*base, _base_data(st, base))
     kw = dict(eps=eps, solver=solver, options=options, use_cache=use_cache)
     runs, lower, upper, ulogs = [], None, None, []
+    bounds: dict[int, float | None] = {}
     for congruence in (True, False):
+        first = runs[0]["solved"][0] if runs and runs[0]["solved"] else None
         run = _run_passes(st, base, congruence=congruence, max_passes=max_passes,
-                          pass_rtol=pass_rtol, **kw)
+                          pass_rtol=pass_rtol, first=first, **kw)
         runs.append(run)
         if run["lower"] is not None:
             lower = run["lower"] if lower is None else max(lower, run["lower"])
         run["candidate"] = next((r for r in reversed(run["solved"]) if _acceptable(r)),
                                 run["solved"][-1] if run["solved"] else None)
-        run["upper"] = None
-        if run["candidate"] is not None:
-            u, ulog = _upper_bound(st, *run["candidate"]["coords"], run["candidate"], base,
-                                   **kw)
-            ulogs.append(ulog)
-            run["upper"] = u
-            if u is not None:
-                upper = u if upper is None else min(upper, u)
+        run["upper"] = _run_upper(st, run, base, lower, bounds, ulogs, first, kw)
+        if run["upper"] is not None:
+            upper = run["upper"] if upper is None else min(upper, run["upper"])
         if lower is not None and upper is not None and upper - lower <= 1e-5 * abs(upper):
             break
     solved = [r for run in runs for r in run["solved"]]
@@ -561,7 +630,7 @@ def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cac
     floor = max(pass_rtol, 1e-6)
     cands = [run for run in runs if run["candidate"] is not None]
     if certified and cands:
-        best = _certified_candidate(cands, lower, upper)
+        best = _certified_candidate(cands, lower, upper, floor)
         gamma = min(max(best["gamma"], lower), upper)
         acc = max(upper - gamma, gamma - lower, floor * abs(gamma))
     else:

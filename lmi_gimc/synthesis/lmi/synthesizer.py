@@ -333,8 +333,9 @@ class LmiSynthesizer:
 
 def _bracketed(g: dict[str, Any], delivered: float) -> tuple[float, float]:
     """γ_opt and its accuracy once a controller is verified: its exact norm bounds the
-    infimum from above, so γ_opt is at most that and, where the γ stage certified no upper
-    bound of its own, the accuracy reaches up to it."""
+    infimum from above, so γ_opt is at most that; where the γ stage certified no upper
+    bound of its own, the accuracy reaches up to it, and where it did, the bracket is
+    narrowed to it (the accuracy at least 1e-6·γ_opt then)."""
     gamma, acc = g["gamma"], g["accuracy"]
     lower, upper = g["bounds"]["lower"], g["bounds"]["upper"]
     if not math.isfinite(delivered):
@@ -346,6 +347,8 @@ def _bracketed(g: dict[str, Any], delivered: float) -> tuple[float, float]:
         acc = max(acc, gamma - lower)
     if not g["certified"]:
         acc = max(acc, upper - gamma)
+    elif lower is not None:
+        acc = min(acc, max(upper - gamma, gamma - lower, 1e-6 * abs(gamma)))
     return gamma, acc
 
 

@@ -92,8 +92,9 @@ def dual_lower_bound(problem, t) -> tuple[float | None, dict[str, Any]]:
 def _repair(parts, grad_t, theta) -> tuple[float | None, dict[str, Any]]:
     """The bound of :func:`..duality.repair_duals`, less the coefficients rounding leaves
     (bounded with ten times the solution's parameters, as the γ problem's bound does)."""
-    bound, worst, left = repair_duals(parts, grad_t)
-    slack = 10.0 * float(np.abs(left) @ np.maximum(np.abs(theta), 1.0))
+    weights = 10.0 * np.maximum(np.abs(theta), 1.0)
+    bound, worst, left = repair_duals(parts, grad_t, weights, CONE_MARGIN)
+    slack = float(np.abs(left) @ weights)
     log = {"bound": bound - slack, "min_eig": worst, "residual_term": slack}
     if worst > CONE_MARGIN:
         return bound - slack, log
