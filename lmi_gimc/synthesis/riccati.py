@@ -117,6 +117,8 @@ _EPS = float(np.finfo(float).eps)
 SIGMA_FLOOR = 1.0
 #: relative step above γ_opt of the controller whose verified norm bounds the optimum
 PROBE_STEP = 1e-6
+#: relative room above the largest σ̄ a failed probe test found, for its second test
+PROBE_MISS = 1e-7
 
 
 def continuous_equivalent(P) -> tuple[ct.StateSpace, float]:
@@ -1298,7 +1300,9 @@ def _controller(nrm: _Normalized, t: _Test):
 def _probe(P, nmeas: int, ncon: int, nrm: _Normalized, level: float, lower: float) -> float:
     """A verified bound on the norm of the central controller at ``level``: ``level``
     itself when the loop is stable with norm below it and not below ``lower·(1 − 1e-9)``
-    (:func:`hinf_norm_below` at both), else the exact norm (``inf`` if none)."""
+    (:func:`hinf_norm_below` at both); when the norm is above it, the σ̄ found there times
+    ``1 + PROBE_MISS`` if the norm is below that (a second test); else the exact norm
+    (``inf`` if none)."""
     t = _test(nrm, level)
     if not t.ok:
         return math.inf
@@ -1309,6 +1313,10 @@ def _probe(P, nmeas: int, ncon: int, nrm: _Normalized, level: float, lower: floa
         floor = lower * (1.0 - 1e-9)
         if below and (attained >= floor or not hinf_norm_below(CL, floor)[0]):
             return level
+        if not below and math.isfinite(attained):
+            top = attained * (1.0 + PROBE_MISS)
+            if hinf_norm_below(CL, top)[0]:
+                return top
         v = verify_controller(P, K, nmeas, ncon)
     except LmiGimcError:
         return math.inf
