@@ -98,3 +98,23 @@ def test_structured_ipm_stays_within_the_library_errors_on_degenerate_programs()
     assert res["x"] is None
     with pytest.raises(lg_errors.SolverError, match="no block"):
         ipm.solve(ipm.StructuredSDP((), 1, ()), np.ones(1))
+
+
+def test_primal_only_returns_a_primal_feasible_iterate_where_the_solve_does_not_converge():
+    """Stopped early (``max_iter``), at an iterate whose primal residual is closed but whose
+    gap is not: a failure by default, a primal feasible "optimal_inaccurate" point with
+    ``primal_only``."""
+    sdp, q = _random_sdp(0)
+    for k in range(1, 40):
+        plain = ipm.solve(sdp, q, {"max_iter": k})
+        rep = plain["report"]
+        if rep["primal_residual"] <= 1e-7 and plain["status"] == "solver_error":
+            break
+    else:
+        pytest.fail("no early stop with the primal residual closed and the gap open")
+    assert plain["x"] is None and rep["relative_gap"] > 1e-3
+    res = ipm.solve(sdp, q, {"max_iter": k, "primal_only": True})
+    assert res["status"] == "optimal_inaccurate"
+    for G0, Gk in ipm.dense_data(sdp):
+        S = G0 + np.einsum("k,kij->ij", res["x"], Gk)
+        assert np.linalg.eigvalsh((S + S.T) / 2)[0] >= -1e-7 * max(1.0, np.abs(G0).max())

@@ -37,9 +37,11 @@ from ..errors import OptionError, SolverError
 __all__ = ["Term", "Block", "StructuredSDP", "solve", "dense_data", "OPTIONS"]
 
 OPTIONS: dict[str, Any] = {"max_iter": 100, "tol_gap_rel": 1e-9, "tol_gap_abs": 1e-10,
-                           "tol_feas": 1e-9, "step": 0.98}
+                           "tol_feas": 1e-9, "step": 0.98, "primal_only": False}
 """Default options: iteration limit, stopping tolerances (relative gap, absolute gap,
-relative residuals) and the fraction of the way to the cone boundary of each step."""
+relative residuals), the fraction of the way to the cone boundary of each step, and
+``primal_only``: a solve that does not converge ends "optimal_inaccurate" at any primal
+feasible iterate (for callers that use ``x`` only and check it themselves)."""
 
 
 @dataclass(frozen=True)
@@ -418,7 +420,7 @@ def solve(sdp: StructuredSDP, q: np.ndarray, options: dict[str, Any] | None = No
         it = step
     if status != "optimal":
         _, it, h = best
-        status = _classify(h, it)
+        status = _classify(h, it, bool(opts["primal_only"]))
     ok = status in ("optimal", "optimal_inaccurate")
     report = {"solver": "structured IPM", "iterations": len(hist) - 1, "status": status,
               "primal_objective": h["pobj"], "dual_objective": h["dobj"],
@@ -457,9 +459,9 @@ def _merit(h: dict[str, float]) -> float:
     return spread if h["pres"] <= _REDUCED_PRIMAL else 1.0 + h["pres"] + spread
 
 
-def _classify(h: dict[str, float], it: _Iterate) -> str:
-    if h["pres"] <= _REDUCED_PRIMAL and h["dres"] <= _REDUCED_FEAS and (
-            h["compl"] <= _REDUCED_GAP or h["rgap"] <= _STALLED_GAP):
+def _classify(h: dict[str, float], it: _Iterate, primal_only: bool = False) -> str:
+    if h["pres"] <= _REDUCED_PRIMAL and (primal_only or h["dres"] <= _REDUCED_FEAS and (
+            h["compl"] <= _REDUCED_GAP or h["rgap"] <= _STALLED_GAP)):
         return "optimal_inaccurate"
     if h["pres"] > 1e-3 and max(float(np.abs(y).max()) for y in it.Y) > 1e10:
         return "infeasible_inaccurate"

@@ -99,13 +99,14 @@ def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver
 
 def _solve_either(blocks, structured: ipm.StructuredSDP, nvar: int, solver: str,
                   options: dict, use_cache: bool) -> dict[str, Any]:
-    """``solver=STRUCTURED_IPM``: the structured interior point on ``structured``, and
-    Clarabel on the dense ``blocks`` when it does not end solved (at every size: a
-    controller stage without a solve fails its level; ``"fallback"`` holds the interior
-    point's report); else :func:`_solve_affine`."""
+    """``solver=STRUCTURED_IPM``: the structured interior point on ``structured`` (any
+    primal feasible end is a solution: the controller stage uses ``x`` only, and its
+    controllers are verified), and Clarabel on the dense ``blocks`` when it does not end
+    solved (at every size: a controller stage without a solve fails its level;
+    ``"fallback"`` holds the interior point's report); else :func:`_solve_affine`."""
     if solver != STRUCTURED_IPM:
         return _solve_affine(blocks, nvar, solver, options, use_cache)
-    res = ipm.solve(structured, unit_objective(nvar))
+    res = ipm.solve(structured, unit_objective(nvar), {"primal_only": True})
     if res["x"] is not None and res["status"] in SOLVED:
         res["cached"] = False
         return res
