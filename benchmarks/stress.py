@@ -490,6 +490,10 @@ def main(argv=None) -> int:
     ap.add_argument("--reclassify", default=None, metavar="RAW",
                     help="judge the results of an earlier --raw file again (no runs) and "
                          "write the report")
+    ap.add_argument("--take", action="append", default=[], metavar="RAW:METHODS",
+                    help="with --reclassify: the results of METHODS (comma-separated) "
+                         "from the raw file RAW replace those of the same draws "
+                         "(repeatable)")
     args = ap.parse_args(argv)
     methods = [m for m in args.methods.split(",") if m]
     unknown = set(methods) - set(METHODS)
@@ -502,16 +506,31 @@ def main(argv=None) -> int:
     return _campaign(args, methods)
 
 
+def _read_raw(path: str) -> list[dict]:
+    opener = gzip.open if path.endswith(".gz") else open
+    with opener(path, "rt") as fh:
+        return [json.loads(line) for line in fh]
+
+
 def _reclassify(args, methods) -> int:
     """The report of an earlier ``--raw`` file, every verdict computed again."""
-    opener = gzip.open if args.reclassify.endswith(".gz") else open
-    with opener(args.reclassify, "rt") as fh:
-        problems = [json.loads(line) for line in fh]
+    problems = _read_raw(args.reclassify)
+    for spec in args.take:
+        path, _, names = spec.rpartition(":")
+        if not path or not names:
+            raise SystemExit(f"--take {spec!r}: expected RAW:METHODS")
+        newer = {pr["seed"]: pr["results"] for pr in _read_raw(path)}
+        for pr in problems:
+            for m in names.split(","):
+                if m in newer.get(pr["seed"], {}):
+                    pr["results"][m] = newer[pr["seed"]][m]
     for pr in problems:
         pr.update(classify(pr["results"], pr["lower"]))
     text = write_report(args, problems, methods, math.nan)
-    text = text.replace(" at commit ", f" (re-judged from {Path(args.reclassify).name}) at "
-                        "commit ", 1)
+    taken = "".join(f"; {spec.rpartition(':')[2]} from {Path(spec.rpartition(':')[0]).name}"
+                    for spec in args.take)
+    text = text.replace(" at commit ", f" (re-judged from {Path(args.reclassify).name}"
+                        f"{taken}) at commit ", 1)
     Path(args.out).write_text(text)
     print(text)
     return 0

@@ -104,6 +104,15 @@ def test_stress_campaign_runs_and_classifies(tmp_path):
         return t.split("## Verdicts per method")[1].split("##")[0]
 
     assert table(redone) == table(text)
+    # results of a method taken from another raw file (here the same one) replace its own
+    taken = tmp_path / "taken.md"
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "stress.py"), "6", "0", "--methods",
+         "riccati", "--reclassify", str(raw), "--take", f"{raw}:riccati", "--out",
+         str(taken)], capture_output=True, text=True, timeout=300, cwd=str(ROOT))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "riccati from raw.jsonl" in taken.read_text(encoding="utf-8")
+    assert table(taken.read_text(encoding="utf-8")) == table(text)
 
 
 def _stress_module():
