@@ -452,7 +452,7 @@ def _run_passes(st: Structure, base, *, congruence: bool, max_passes: int,
     instead of solving it again."""
     passes: list[dict[str, Any]] = []
     solved: list[dict[str, Any]] = []
-    lower, res, coords, below = None, {}, base[:3], False
+    lower, res, coords, below, solved_first = None, {}, base[:3], False, None
     for _ in range(max_passes):
         if first is not None and not passes:
             res = {**first, "reused": True}
@@ -474,6 +474,7 @@ def _run_passes(st: Structure, base, *, congruence: bool, max_passes: int,
                 break
             bound, _ = _lower_bound(st, res, base)
             res["lower_bound"] = bound
+        solved_first = solved_first or res
         passes[-1]["lower_bound"] = bound
         gam = res["gamma"]
         if bound is not None:
@@ -499,7 +500,8 @@ def _run_passes(st: Structure, base, *, congruence: bool, max_passes: int,
             passes[-1]["note"] = "converged"
             break
         coords = _rescaled(res, congruence, 1e-2)
-    return {"passes": passes, "solved": solved, "lower": lower, "last": res}
+    return {"passes": passes, "solved": solved, "lower": lower, "last": res,
+            "first": solved_first}
 
 
 def _select(solved: list[dict[str, Any]], pass_rtol: float,
@@ -612,7 +614,7 @@ def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cac
     runs, lower, upper, ulogs = [], None, None, []
     bounds: dict[int, float | None] = {}
     for congruence in (True, False):
-        first = runs[0]["solved"][0] if runs and runs[0]["solved"] else None
+        first = runs[0]["first"] if runs else None
         run = _run_passes(st, base, congruence=congruence, max_passes=max_passes,
                           pass_rtol=pass_rtol, first=first, **kw)
         runs.append(run)
