@@ -29,8 +29,7 @@ import lmi_gimc as lg  # noqa: E402
 def _passes(info) -> tuple[int, str, int, float, float]:
     """(count, statuses, iterations, solve time, time of passes that moved γ < 1e-5) of
     the passes solved (a second run's first pass is the first run's, not solved again)."""
-    passes = [p for p in info["gamma_passes"]
-              if not p.get("note", "").startswith("the first run's first pass")]
+    passes = [p for p in info["gamma_passes"] if not p.get("reused")]
     statuses = Counter(p.get("solver_solver_status", p["status"]) for p in passes)
     its = sum(int(p.get("solver_iterations") or 0) for p in passes)
     solve = sum(float(p.get("solve_time") or 0.0) for p in passes)

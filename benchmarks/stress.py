@@ -515,8 +515,8 @@ def _read_raw(path: str) -> list[dict]:
 def _reclassify(args, methods) -> int:
     """The report of an earlier ``--raw`` file, every verdict computed again."""
     problems = _read_raw(args.reclassify)
-    for spec in args.take:
-        path, _, names = spec.rpartition(":")
+    takes = [spec.rpartition(":")[::2] for spec in args.take]
+    for (path, names), spec in zip(takes, args.take, strict=True):
         if not path or not names:
             raise SystemExit(f"--take {spec!r}: expected RAW:METHODS")
         newer = {pr["seed"]: pr["results"] for pr in _read_raw(path)}
@@ -527,8 +527,7 @@ def _reclassify(args, methods) -> int:
     for pr in problems:
         pr.update(classify(pr["results"], pr["lower"]))
     text = write_report(args, problems, methods, math.nan)
-    taken = "".join(f"; {spec.rpartition(':')[2]} from {Path(spec.rpartition(':')[0]).name}"
-                    for spec in args.take)
+    taken = "".join(f"; {names} from {Path(path).name}" for path, names in takes)
     text = text.replace(" at commit ", f" (re-judged from {Path(args.reclassify).name}"
                         f"{taken}) at commit ", 1)
     Path(args.out).write_text(text)

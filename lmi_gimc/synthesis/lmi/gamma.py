@@ -455,8 +455,9 @@ def _run_passes(st: Structure, base, *, congruence: bool, max_passes: int,
     lower, res, coords, below, solved_first = None, {}, base[:3], False, None
     for _ in range(max_passes):
         if first is not None and not passes:
-            res = {**first, "reused": True}
-            passes.append({**_pass_record(res), "note": "the first run's first pass"})
+            res = dict(first)
+            passes.append({**_pass_record(res), "reused": True,
+                           "note": "the first run's first pass"})
             bound = res["lower_bound"]
         else:
             try:
@@ -482,7 +483,7 @@ def _run_passes(st: Structure, base, *, congruence: bool, max_passes: int,
         # further below a certified lower bound (its own or an earlier pass's) than the
         # passes' tolerance: infeasible beyond the solver's tolerance; not used, and its
         # coordinates serve the next pass, once
-        if lower is not None and gam < lower - max(pass_rtol, 1e-6) * abs(lower):
+        if lower is not None and gam < lower - _pass_floor(pass_rtol) * abs(lower):
             if below:
                 passes[-1]["note"] = "below the certified lower bound: stopped"
                 break
@@ -504,6 +505,11 @@ def _run_passes(st: Structure, base, *, congruence: bool, max_passes: int,
             "first": solved_first}
 
 
+def _pass_floor(pass_rtol: float) -> float:
+    """The passes' relative tolerance: ``max(pass_rtol, 1e-6)``."""
+    return max(pass_rtol, 1e-6)
+
+
 def _select(solved: list[dict[str, Any]], pass_rtol: float,
             lower: float | None = None) -> tuple[dict[str, Any], float]:
     """The pass whose γ is reported, and the accuracy the passes suggest when no bound is
@@ -514,7 +520,7 @@ def _select(solved: list[dict[str, Any]], pass_rtol: float,
     confirm_rtol = max(10.0 * pass_rtol, 1e-5)
     if lower is not None:  # a pass further below a certified lower bound than the
         # passes' tolerance is not feasible
-        floor = max(pass_rtol, 1e-6) * abs(lower)
+        floor = _pass_floor(pass_rtol) * abs(lower)
         solved = [r for r in solved if r["gamma"] >= lower - floor] or solved
 
     def confirmed(j: int) -> bool:
@@ -537,7 +543,7 @@ def _select(solved: list[dict[str, Any]], pass_rtol: float,
                   if 0 <= j < len(solved)] + [0.0])
     below = [r["gamma"] for r in solved if _acceptable(r) and r["gamma"] < best["gamma"]]
     spread = best["gamma"] - min(below) if below else 0.0
-    acc = max(_gap(best), change, spread, max(pass_rtol, 1e-6) * abs(best["gamma"]))
+    acc = max(_gap(best), change, spread, _pass_floor(pass_rtol) * abs(best["gamma"]))
     return best, acc
 
 
@@ -552,13 +558,14 @@ def _least_allowance(st: Structure, solved: list[dict[str, Any]], base) -> dict[
 
 
 def _run_upper(st: Structure, run: dict[str, Any], base, lower: float | None,
-               bounds: dict[int, float | None], ulogs: list, first, kw) -> float | None:
+               bounds: dict[int, float | None], ulogs: list, kw) -> float | None:
     """The upper bound of a run: :func:`_upper_bound` from its candidate; when that
     leaves the bracket wider than 1e-5 relative with the upper side the wider, also from
     the pass of :func:`_least_allowance` (the smaller is kept). ``bounds`` holds the
-    bounds solved so far by pass (a second run's first pass is the first run's)."""
+    bounds solved so far, by the coordinates of the pass they start from (a second run's
+    first pass shares the first run's)."""
     def bound_from(r):
-        key = id(first) if r.get("reused") else id(r)
+        key = id(r["coords"])
         if key not in bounds:
             bounds[key], ulog = _upper_bound(st, *r["coords"], r, base, **kw)
             ulogs.append(ulog)
@@ -622,14 +629,14 @@ def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cac
             lower = run["lower"] if lower is None else max(lower, run["lower"])
         run["candidate"] = next((r for r in reversed(run["solved"]) if _acceptable(r)),
                                 run["solved"][-1] if run["solved"] else None)
-        run["upper"] = _run_upper(st, run, base, lower, bounds, ulogs, first, kw)
+        run["upper"] = _run_upper(st, run, base, lower, bounds, ulogs, kw)
         if run["upper"] is not None:
             upper = run["upper"] if upper is None else min(upper, run["upper"])
         if lower is not None and upper is not None and upper - lower <= 1e-5 * abs(upper):
             break
     solved = [r for run in runs for r in run["solved"]]
     certified = lower is not None and upper is not None and lower <= upper * (1 + 1e-12)
-    floor = max(pass_rtol, 1e-6)
+    floor = _pass_floor(pass_rtol)
     cands = [run for run in runs if run["candidate"] is not None]
     if certified and cands:
         best = _certified_candidate(cands, lower, upper, floor)
