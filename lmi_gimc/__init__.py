@@ -10,7 +10,8 @@ Synthesis (one result type for every method)
     hinfsyn(P, nmeas, ncon, method="lmi" | "riccati" | "youla"), h2syn, h2_norm, Design
 Youla bases and specifications
     Laguerre, Kautz, OrthonormalBasis, FIR, DiscreteLaguerre,
-    StepEnvelope, PeakControl, DCGain, IntegralAction, HighFrequencyGain
+    StepEnvelope, PeakControl, DCGain, IntegralAction, HighFrequencyGain,
+    HinfBound
 Compare and sweep
     compare, compare_table, rows_to_markdown, run_sweep, parse_param_spec
 Problems and GIMC
@@ -69,6 +70,7 @@ from .synthesis.multiobjective import H2, Hinf, MultiobjectiveDesign, Region, mu
 from .synthesis.youla import (
     DCGain,
     HighFrequencyGain,
+    HinfBound,
     IntegralAction,
     PeakControl,
     StepEnvelope,
@@ -113,6 +115,7 @@ __all__ = [
     "DCGain",
     "IntegralAction",
     "HighFrequencyGain",
+    "HinfBound",
     # problems and GIMC
     "load_problem",
     "problem_from_dict",

@@ -14,7 +14,9 @@ closed-loop poles are the plant's and Q's):
 
 Then :func:`lmi_gimc.multiobjective` minimises the problem's weighted cost subject to
 them: ``method="lmi"`` (state-space SGC LMIs, one common Lyapunov matrix, Q of the
-plant's order) or ``method="youla"`` (Q over a Laguerre basis, one LMI per channel).
+plant's order) or ``method="youla"`` (Q over a Laguerre basis: one LMI per channel, or
+with ``youla_program="grid"`` — also the ``[design]`` key — the gridded SOCP with every
+channel a constraint, :mod:`lmi_gimc.synthesis.multiobjective.youla_grid`).
 """
 
 from __future__ import annotations
@@ -189,6 +191,8 @@ def design_robust(problem: Problem, method: str, form: str, spec: RobustSpec,
             raise OptionError(f"pole_radius: the Q-design plant has a pole of magnitude "
                               f"{fast:.4g} rad/s > {spec.pole_radius:g} (the closed-loop "
                               "poles include the plant's)")
+    if method == "youla" and "youla_program" in problem.design:
+        options.setdefault("youla_program", problem.design["youla_program"])
     if method == "youla" and options.get("basis") is None:
         pole, order = DEFAULT_LAGUERRE
         if spec.pole_radius is not None:

@@ -76,6 +76,7 @@ _UNCERTAINTY_KINDS = ("multiplicative", "output_multiplicative")
 _DISTURBANCE_AT = ("output", "input")
 _SWEEP_SCALES = ("linear", "log")
 _DESIGN_FORMS = ("open", "closed")
+_YOULA_PROGRAMS = ("kyp", "grid")
 _WEIGHTS = ("W1", "W2", "W3")
 
 _WEIGHT_OPS = ("scale", "dc_gain", "hf_gain", "corner", "constant")
@@ -1381,6 +1382,8 @@ class _Checker(_Reporter):
             parser.choice(p.design["form"], "design.form", _DESIGN_FORMS)
         if "method" in p.design:
             parser.string(p.design["method"], "design.method")
+        if "youla_program" in p.design:
+            parser.choice(p.design["youla_program"], "design.youla_program", _YOULA_PROGRAMS)
         if "robust_stability" in p.design:
             parser.boolean(p.design["robust_stability"], "design.robust_stability")
         for key in ("control_bound", "pole_radius"):

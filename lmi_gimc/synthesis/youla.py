@@ -148,6 +148,7 @@ __all__ = [
     "DCGain",
     "IntegralAction",
     "HighFrequencyGain",
+    "HinfBound",
     "default_grid",
     "closed_loop_responses",
     "minimal_realization",
@@ -341,7 +342,35 @@ class HighFrequencyGain:
     name: str | None = None
 
 
-_Spec = StepEnvelope | PeakControl | DCGain | IntegralAction | HighFrequencyGain
+@dataclass(frozen=True)
+class HinfBound:
+    """``‖lft(plant, K)‖∞ ≤ bound``: an H∞ bound on another channel of the same loop.
+
+    ``plant`` has the designed plant's control input ``u`` and measurement ``y`` (its
+    last ``ncon`` inputs and ``nmeas`` outputs, with the same ``u → y`` block ``P22``);
+    its other rows and columns are the channel, e.g. other rows of a stacked plant. Its
+    closed loop is ``T0 + T1 R T2`` with ``R = K (I − P22 K)^{-1}`` at every frequency,
+    hence affine in ``Q``; ``plant`` may be unstable, but not have poles on the stability
+    boundary. Imposed on the grid (ω = 0 and ∞ included) and on its own refinement
+    points; after each solve σ̄ is checked on the dense grid, and when the objective has
+    converged the channel is verified exactly (:func:`verify_controller`), a miss adding
+    its peak. Met when the exact norm is at most ``bound·(1 + rtol)``; the grid points
+    carry ``bound·(1 + rtol/2)``, which leaves the program an interior where the map is
+    on its bound for every Q (``T(0) = 1`` when K0 integrates). The dense check has
+    ``dense_points`` per decade over the design's dense range.
+    """
+
+    plant: Any
+    bound: float
+    rtol: float = 1e-6
+    dense_points: int = 1000
+    name: str | None = None
+
+    #: every frequency (the refinement code of HighFrequencyGain reads it)
+    omega_min = 0.0
+
+
+_Spec = StepEnvelope | PeakControl | DCGain | IntegralAction | HighFrequencyGain | HinfBound
 
 
 def _spec_name(spec, index: int) -> str:
@@ -357,6 +386,8 @@ def _spec_name(spec, index: int) -> str:
         return f"{kind}#{index}(bound={spec.bound:g}, input={spec.input})"
     if isinstance(spec, HighFrequencyGain):
         return f"{kind}#{index}(bound={spec.bound:g}, omega_min={spec.omega_min:g})"
+    if isinstance(spec, HinfBound):
+        return f"{kind}#{index}(bound={spec.bound:g})"
     return f"{kind}#{index}"
 
 
@@ -369,8 +400,10 @@ class _Compiled:
     h: np.ndarray | None = None
     A: np.ndarray | None = None
     b: np.ndarray | None = None
-    hf: HighFrequencyGain | None = None
+    hf: HighFrequencyGain | HinfBound | None = None
     hf_grid: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: the bounded map of ``hf`` (None: ``R`` itself, the youla map)
+    amap: Any = None
 
 
 # ---------------------------------------------------------------------------------------
@@ -1075,6 +1108,69 @@ def _compile_peak(spec: PeakControl, name: str, param: Parametrization, basis: B
     return _Compiled(name, G=G, h=h)
 
 
+@dataclass(frozen=True)
+class _PlantMap:
+    """``lft(plant, K) = T0 + T1 R T2`` with ``R = R1 + R2 Q R3``, pointwise in ω:
+    ``responses`` gives ``(T0 + T1 R1 T2, T1 R2, R3 T2)``."""
+
+    plant: ct.StateSpace
+    nmeas: int
+    ncon: int
+    R: AffineMap
+
+    def responses(self, omega) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        G = _response(self.plant, omega)
+        pz, mw = G.shape[1] - self.nmeas, G.shape[2] - self.ncon
+        T0, T1, T2 = G[:, :pz, :mw], G[:, :pz, mw:], G[:, pz:, :mw]
+        R1, R2, R3 = self.R.responses(omega)
+        return T0 + T1 @ R1 @ T2, T1 @ R2, R3 @ T2
+
+
+def _bound_plant(spec: HinfBound, name: str, b: PlantBlocks, dt: float) -> ct.StateSpace:
+    """``spec.plant`` checked against the designed plant's blocks ``b``."""
+    try:
+        Pc = as_statespace(spec.plant, name=f"{name}.plant")
+    except Exception as err:  # noqa: BLE001 - report any conversion failure clearly
+        raise ProblemError(f"{name}: plant is not a system: {err}", key="specs") from err
+    if Pc.nstates and _dt_of(Pc) != dt:
+        raise ProblemError(f"{name}: plant has dt={Pc.dt}, the designed plant {dt}",
+                           key="specs")
+    if Pc.noutputs <= b.ny or Pc.ninputs <= b.nu:
+        raise ProblemError(f"{name}: plant must have channel outputs and inputs besides "
+                           f"y ({b.ny}) and u ({b.nu}); it is {Pc.noutputs}x{Pc.ninputs}",
+                           key="specs")
+    ev = np.linalg.eigvals(ss_matrices(Pc)[0]) if Pc.nstates else np.zeros(0)
+    edge = np.abs(ev.real) if dt == 0 else np.abs(np.abs(ev) - 1.0)
+    if np.any(edge <= 1e-10 * np.maximum(np.abs(ev), 1.0)):
+        raise ProblemError(f"{name}: plant has a pole on the stability boundary",
+                           key="specs")
+    P22 = statespace(b.A, b.B2, b.C2, b.D22, b.dt)
+    w = np.array([0.0, 0.1, 1.0, 10.0]) if dt == 0 else np.array([0.0, 0.3, 1.0, 2.0]) / dt
+    mine = _response(P22, w)
+    theirs = _response(Pc, w)[:, Pc.noutputs - b.ny:, Pc.ninputs - b.nu:]
+    if not np.all(np.abs(mine - theirs) <= 1e-8 * (1.0 + np.abs(mine))):
+        raise ProblemError(f"{name}: the plant's u -> y block differs from the designed "
+                           "plant's P22 (the bound must act on the same loop)", key="specs")
+    return Pc
+
+
+def _compile_bound(spec: HinfBound, name: str, param: Parametrization,
+                   dt: float) -> _Compiled:
+    bound, rtol = float(spec.bound), float(spec.rtol)
+    if not (math.isfinite(bound) and bound > 0):
+        raise ProblemError(f"{name}: bound must be finite and > 0", key="specs")
+    if not (0 < rtol < 0.1):
+        raise ProblemError(f"{name}: rtol must be in (0, 0.1)", key="specs")
+    b = param.blocks
+    Pc = _bound_plant(spec, name, b, dt)
+    return _Compiled(name, hf=spec, amap=_PlantMap(Pc, b.ny, b.nu, param.youla_map))
+
+
+def _bounded_map(ctx, c: _Compiled):
+    """The map a frequency-wise bound acts on: ``c.amap``, else ``R``."""
+    return ctx.param.youla_map if c.amap is None else c.amap
+
+
 def _compile_spec(spec, index: int, param: Parametrization, basis: Basis,
                   dt: float) -> _Compiled:
     name = _spec_name(spec, index)
@@ -1096,8 +1192,11 @@ def _compile_spec(spec, index: int, param: Parametrization, basis: Basis,
         if dt > 0 and wmin > math.pi / dt:
             raise ProblemError(f"{name}: omega_min above the Nyquist frequency", key="specs")
         return _Compiled(name, hf=spec)
+    if isinstance(spec, HinfBound):
+        return _compile_bound(spec, name, param, dt)
     raise ProblemError(f"unknown specification {spec!r}; use StepEnvelope, PeakControl, "
-                       "DCGain, IntegralAction or HighFrequencyGain", key="specs")
+                       "DCGain, IntegralAction, HighFrequencyGain or HinfBound",
+                       key="specs")
 
 
 # ---------------------------------------------------------------------------------------
@@ -1584,10 +1683,36 @@ def _program(ctx: _Context, basis: Basis, compiled, grid: np.ndarray,
     for c in compiled:
         if c.hf is not None:
             w = _hf_points(c, grid, ctx.dt)
-            hf.append((_fixed_norm_data(_responses(ctx.param.youla_map, basis, w)),
-                       float(c.hf.bound)))
+            d = _fixed_norm_data(_responses(_bounded_map(ctx, c), basis, w))
+            bound = float(c.hf.bound)
+            if isinstance(c.hf, HinfBound):
+                bound *= 1 + 0.5 * float(c.hf.rtol)
+            hf.append((_without_constant(d, w, bound, c), bound))
     nth = basis.n_functions * ctx.param.blocks.nu * ctx.param.blocks.ny
     return _Program(_norm_data(r), minimize, compiled, hf, nth)
+
+
+def _without_constant(d: _NormData, w: np.ndarray, bound: float, c: _Compiled) -> _NormData:
+    """``d`` without the frequencies where the bounded map does not depend on θ (its
+    coefficients below 1e-9 of their largest, e.g. ``T(0) = 1`` for every Q when K0
+    integrates): a constant cone on its boundary leaves the solver no interior. Raises
+    InfeasibleError if such a constant value exceeds the bound."""
+    F = d.X0.shape[0]
+    coef = np.abs(d.Xt).reshape(F, -1).max(axis=1) if d.Xt.size else np.zeros(F)
+    const = coef <= 1e-9 * max(float(coef.max(initial=0.0)), 1e-300)
+    if not np.any(const):
+        return d
+    value = (np.linalg.norm(d.X0[const].reshape(int(const.sum()), -1), axis=1)
+             if d.kind == "soc" else _sigma(d.X0[const]))
+    if np.any(value > bound + 1e-9):
+        k = int(np.argmax(value))
+        raise InfeasibleError(
+            f"specification {c.name}: at {w[const][k]:.6g} rad/s the bounded map is "
+            f"{value[k]:.6g} for every Q, above its bound {bound:g}", status="infeasible",
+            details={"infeasible_specs": [c.name]}, hint="relax the bound")
+    keep = ~const
+    return _NormData(d.kind, d.X0[keep], d.Xt[keep],
+                     None if d.G is None else d.G[keep], None)
 
 
 def _check_solution(ctx: _Context, basis: Basis, compiled, grid, sol: _Solution, it: int,
@@ -1622,7 +1747,8 @@ def _dense_data(ctx: _Context, basis: Basis, compiled) -> _DenseData:
     for c in compiled:
         if c.hf is not None:
             wq = _hf_dense(c.hf, ctx.dense, ctx.dt)
-            hf.append((c, wq, ctx.param.youla_map.responses(wq), basis.frequency_response(wq)))
+            hf.append((c, wq, _bounded_map(ctx, c).responses(wq),
+                       basis.frequency_response(wq)))
     return _DenseData(basis.frequency_response(ctx.dense), tuple(hf))
 
 
@@ -1639,7 +1765,8 @@ def _hf_violations(ctx: _Context, dd: _DenseData, Theta: np.ndarray) -> bool:
     for c, wq, (R1, R2, R3), Phi in dd.hf:
         sq = _sigma(R1 + R2 @ np.einsum("fk,kij->fij", Phi, Theta) @ R3)
         # 1e-9 absolute: a bound of 0 is met to rounding
-        bad = _local_maxima(sq, float(c.hf.bound) * (1 + ctx.tol) + 1e-9, 10)
+        rtol = c.hf.rtol if isinstance(c.hf, HinfBound) else ctx.tol
+        bad = _local_maxima(sq, float(c.hf.bound) * (1 + rtol) + 1e-9, 10)
         if bad.size:
             ok = False
             c.hf_grid = np.unique(np.concatenate([c.hf_grid, wq[bad]]))
@@ -1710,8 +1837,10 @@ def _solve_on_basis(ctx: _Context, basis: Basis, grid: np.ndarray,
         if not pts.size:
             step = _step_of(ctx, basis, pending, history)
             if step.gamma <= level and hf_ok:
-                step.converged, step.stop_reason = True, "converged"
-                break
+                hf_ok = _exact_bounds(ctx, compiled, step.K, history[-1])
+                if hf_ok:
+                    step.converged, step.stop_reason = True, "converged"
+                    break
             pts = _peak_points(history[-1]["peak_frequency"], ctx.top)
         if sol.beta >= futile_above:  # refining cannot make this basis worth it
             reason = FUTILE
@@ -1727,6 +1856,32 @@ def _solve_on_basis(ctx: _Context, basis: Basis, grid: np.ndarray,
         step.stop_reason = reason
     step.build_time, step.solve_time, step.retries = totals
     return step
+
+
+def _bound_misses(ctx: _Context, K) -> list[tuple[Any, float, float]]:
+    """``(spec, exact norm, peak frequency)`` of every :class:`HinfBound` that ``K``
+    misses (norm ``inf``: its loop is unstable)."""
+    out = []
+    for spec in ctx.specs:
+        if isinstance(spec, HinfBound):
+            v = verify_controller(spec.plant, K, ctx.nmeas, ctx.ncon)
+            norm = float(v["gamma"]) if v["stable"] else math.inf
+            if not norm <= float(spec.bound) * (1 + float(spec.rtol)):
+                out.append((spec, norm, float(v["peak_frequency"])))
+    return out
+
+
+def _exact_bounds(ctx: _Context, compiled, K, record: dict) -> bool:
+    """Are the :class:`HinfBound` specifications met exactly with ``K``? A miss adds its
+    peak to the bound's own grid; ``record`` gets the misses."""
+    misses = _bound_misses(ctx, K)
+    for spec, _, w in misses:
+        c = next(c for c in compiled if c.hf is spec)
+        c.hf_grid = np.unique(np.concatenate([c.hf_grid, _peak_points(w, ctx.top)]))
+    if misses:
+        record["bound_misses"] = {_spec_name(s, ctx.specs.index(s)): n
+                                  for s, n, _ in misses}
+    return not misses
 
 
 def _step_of(ctx: _Context, basis: Basis, pending, history) -> _Step:
@@ -1766,7 +1921,12 @@ def _hf_points(c: _Compiled, grid: np.ndarray, dt: float) -> np.ndarray:
     return np.unique(w)
 
 
-def _hf_dense(spec: HighFrequencyGain, dense: np.ndarray, dt: float) -> np.ndarray:
+def _hf_dense(spec: HighFrequencyGain | HinfBound, dense: np.ndarray,
+              dt: float) -> np.ndarray:
+    if isinstance(spec, HinfBound):
+        lo, hi = math.log10(dense.min()), math.log10(dense.max())
+        w = np.logspace(lo, hi, int(spec.dense_points * (hi - lo)) + 2)
+        return np.concatenate([[0.0], w])
     wmin = float(spec.omega_min)
     top = dense.max() * 100 if dt == 0 else math.pi / dt
     start = max(wmin, 1e-12 * top)
@@ -1923,7 +2083,7 @@ def _grow(ctx: _Context, kind: str, basis_tol: float, grid: np.ndarray,
         bounds.append(step.beta)
         grid = step.grid
         improved = step.gamma < previous * (1 - basis_tol)
-        if best is None or step.gamma < best.gamma:
+        if best is None or _better(ctx, step, best):
             best = step
         if not improved:
             reason = _no_improvement(sizes, basis_tol, step.stop_reason == FUTILE)
@@ -1941,6 +2101,16 @@ def _grow(ctx: _Context, kind: str, basis_tol: float, grid: np.ndarray,
                          tuple(sizes), tuple(gammas), tuple(bounds), central, reason,
                          basis_tol)
     return best, search
+
+
+def _better(ctx: _Context, step: _Step, best: _Step) -> bool:
+    """Is ``step`` a better design than ``best``: a lower exact norm, and with
+    :class:`HinfBound` specifications not a step that misses them where ``best`` meets
+    them?"""
+    if any(isinstance(s, HinfBound) for s in ctx.specs) and best.converged \
+            and not step.converged:
+        return False
+    return step.gamma < best.gamma
 
 
 def _no_improvement(sizes: list[int], basis_tol: float, futile: bool) -> str:
@@ -2051,7 +2221,8 @@ def _reduced(ctx: _Context, step: _Step, minimal_tol: float):
     if Qr.nstates < Q.nstates:
         Kr = ctx.param.controller(Qr)
         ver_r = verify_controller(ctx.P, Kr, ctx.nmeas, ctx.ncon)
-        if ver_r["stable"] and ver_r["gamma"] <= step.gamma + 1e-3 * ctx.tol * step.beta:
+        if ver_r["stable"] and ver_r["gamma"] <= step.gamma + 1e-3 * ctx.tol * step.beta \
+                and (_bound_misses(ctx, step.K) or not _bound_misses(ctx, Kr)):
             return Qr, Kr, ver_r
     return Q, K, ver
 
@@ -2093,6 +2264,19 @@ def _info(ctx: _Context, step: _Step, search: BasisSearch, Q, lower) -> dict[str
     }
 
 
+def _bound_report(ctx: _Context, K) -> dict[str, dict[str, Any]]:
+    """Per :class:`HinfBound`: its bound, the exact norm with ``K`` and whether it is met."""
+    out = {}
+    for i, spec in enumerate(ctx.specs):
+        if isinstance(spec, HinfBound):
+            v = verify_controller(spec.plant, K, ctx.nmeas, ctx.ncon)
+            norm = float(v["gamma"]) if v["stable"] else math.inf
+            out[_spec_name(spec, i)] = {
+                "bound": float(spec.bound), "norm": norm,
+                "met": bool(norm <= float(spec.bound) * (1 + float(spec.rtol)))}
+    return out
+
+
 def _polish(ctx: _Context, step: _Step) -> _Step:
     """The least-norm coefficients within :data:`POLISH_TOL` of the grid bound.
 
@@ -2119,6 +2303,8 @@ def _polish(ctx: _Context, step: _Step) -> _Step:
         return step
     Q, K, ver, gamma, _ = _verify(ctx, step.basis, Theta, sig)
     if not (ver["stable"] and (gamma <= step.beta * (1 + ctx.tol) or gamma <= step.gamma)):
+        return step
+    if _bound_misses(ctx, K) and not _bound_misses(ctx, step.K):
         return step
     polished = _Step(step.basis, sol.theta, step.beta, step.status, Q, K, ver, gamma,
                      float(sig.max()), step.grid, gamma <= step.beta * (1 + ctx.tol),
@@ -2155,6 +2341,7 @@ def _deliver(ctx: _Context, step: _Step, search: BasisSearch, minimal_tol: float
     T1, T2, T3 = ctx.dense_factors
     dense_max = float(_sigma(T1 + T2 @ Qw @ T3).max())
     design.info["dense_grid_max"] = dense_max
+    design.info["bounds"] = _bound_report(ctx, K)
     if dense_max > design.gamma * (1 + 1e-9):
         warnings.warn(
             f"hinf_norm reported {design.gamma:.9g} but the closed loop reaches "

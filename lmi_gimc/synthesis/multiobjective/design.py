@@ -22,7 +22,7 @@ from ...systems import (
 )
 from ..conic import sdp_solvers
 from ..result import Design, verify_controller
-from . import passes, program, youla_route
+from . import passes, program, youla_grid, youla_route
 from .recovery import (
     ControllerMatrices,
     feedforward_controller,
@@ -264,7 +264,8 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
                    strictness: float = 1e-8, kappa_max: float = 10.0,
                    formulation: str = "auto", conditioning: str = "kappa",
                    max_passes: int = 6, pass_rtol: float = 1e-7,
-                   basis=None) -> MultiobjectiveDesign:
+                   basis=None, youla_program: str = "kyp",
+                   youla_options: dict[str, Any] | None = None) -> MultiobjectiveDesign:
     """Minimise one channel's H∞ or H2 norm subject to H∞/H2 bounds and a pole region.
 
     Parameters
@@ -310,6 +311,14 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
         Rescaling passes of the optimum (:mod:`.passes`) and their relative stopping rule.
     basis : lmi_gimc.bases.Basis
         The controller's basis for ``method="youla"`` (its poles are the controller's).
+    youla_program : {"kyp", "grid"}
+        ``method="youla"``: one bounded-real LMI per channel (``"kyp"``), or the
+        frequency-gridded SOCP with every channel a constraint (``"grid"``,
+        :mod:`.youla_grid`: H∞ channels, any stabilisable P; Q's poles are the basis
+        poles, the central controller is ``K = 0`` for a stable P, else the H2 one).
+    youla_options : dict, optional
+        ``youla_program="grid"``: options of :func:`lmi_gimc.synthesis.youla.hinfsyn_youla`
+        (``tol``, ``grid``, ``max_iter``, ``central``, …).
 
     Returns
     -------
@@ -331,6 +340,10 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
     st = _setup(P, nmeas, ncon, minimize, constraints, region, method, backoff, solver,
                 solver_options, scale, formulation)
     if method == "youla":
+        if youla_program not in ("kyp", "grid"):
+            raise OptionError(f"youla_program must be 'kyp' or 'grid', got {youla_program!r}")
+        if youla_program == "grid":
+            return youla_grid.solve_grid(st, basis, t_start, youla_options)
         return _youla(st, basis, t_start)
     return _sgc(st, conditioning=conditioning, backoff=backoff, strictness=strictness,
                 kappa_max=kappa_max, max_passes=max_passes, pass_rtol=pass_rtol,

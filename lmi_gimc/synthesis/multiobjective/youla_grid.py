@@ -1,0 +1,120 @@
+"""The gridded Youla route of :func:`lmi_gimc.multiobjective`: every channel a constraint
+of the frequency-gridded SOCP.
+
+The objective channel is minimised by :func:`lmi_gimc.synthesis.youla.hinfsyn_youla` on
+the subplant of its ``w`` and ``z``; each constraint channel enters as a
+:class:`~lmi_gimc.synthesis.youla.HinfBound` on its own subplant (the same ``u`` and
+``y``, so its closed loop is affine in the same Q). The program is exact over the basis
+up to the grid, and the grid is refined until every channel's exact norm meets its level:
+the objective's to ``tol`` of the grid bound, each constraint's to ``rtol`` of its bound.
+The grid bound is a lower bound over the basis only (not over all controllers).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from ...errors import OptionError, VerificationError
+from ...systems import is_stable, lft, ss_matrices, stability_margin, statespace
+from ..result import Design, verify_controller
+from ..youla import HinfBound, hinfsyn_youla, minimal_realization
+from .regions import region_violation
+from .result import ChannelResult, MultiobjectiveDesign
+from .specs import H2, ChannelBlocks
+from .verification import NORM_RTOL, check_channel, check_region
+
+__all__ = ["solve_grid", "NOTE"]
+
+NOTE = ("Q over the basis with every channel a constraint of the gridded SOCP, the grid "
+        "refined until each channel's exact norm meets its level: exact over the basis; "
+        "the grid bound is a lower bound over this basis only")
+
+
+def _subplant(P, nmeas: int, ncon: int, ch: ChannelBlocks):
+    """P restricted to the channel's ``w`` inputs and ``z`` outputs (plus u, y)."""
+    A, B, C, D = ss_matrices(P)
+    nw, nz = P.ninputs - ncon, P.noutputs - nmeas
+    cols = list(ch.w) + list(range(nw, P.ninputs))
+    rows = list(ch.z) + list(range(nz, P.noutputs))
+    return statespace(A, B[:, cols], C[rows, :], D[np.ix_(rows, cols)], P.dt)
+
+
+def _check(st, basis) -> None:
+    if any(isinstance(s, H2) for s in st.specs):
+        raise OptionError("youla_program='grid' takes H∞ channels only (use "
+                          "youla_program='kyp' or method='lmi' for H2)")
+    if basis is None:
+        raise OptionError("basis: method='youla' needs a basis (lmi_gimc.bases.Basis)")
+    if st.region is not None and np.any(region_violation(st.region, basis.poles,
+                                                         st.P.dt or 0) > 0):
+        raise OptionError(f"region: basis poles outside {st.region.describe(st.P.dt or 0)}"
+                          " (Q's poles are the basis poles)")
+
+
+def _design(st, basis, youla_options: dict[str, Any]) -> Design:
+    """The objective's Youla design with the constraints as HinfBound specifications."""
+    chans = st.user_chans
+    Pobj = _subplant(st.P, st.nmeas, st.ncon, chans[0])
+    bounds = [HinfBound(_subplant(st.P, st.nmeas, st.ncon, ch), float(s.bound),
+                        name=s.label)
+              for ch, s in zip(chans[1:], st.specs[1:], strict=True)]
+    opts = {"central": "zero" if is_stable(st.P) else "h2", **youla_options}
+    return hinfsyn_youla(Pobj, st.nmeas, st.ncon, basis=basis, specs=bounds, **opts)
+
+
+def solve_grid(st, basis, t_start: float,
+               youla_options: dict[str, Any] | None = None) -> MultiobjectiveDesign:
+    """The gridded Youla route on the setup ``st`` of :func:`lmi_gimc.multiobjective`."""
+    _check(st, basis)
+    d = _design(st, basis, dict(youla_options or {}))
+    out = _verified(st, d, basis, _minimal(d.controller), t_start)
+    if not out.verified:
+        out = _verified(st, d, basis, d.controller, t_start)
+    if not out.verified:
+        bad = [f"{c.spec.label}: exact {c.norm:.6g} > level {c.bound:.6g}"
+               for c in out.channels if not c.satisfied]
+        raise VerificationError("youla_program='grid': the design does not verify: "
+                                + ("closed loop unstable; " if not out.stable else "")
+                                + "; ".join(bad), status="not_verified",
+                                details={"optimum": out.optimum},
+                                hint="a larger basis, or looser constraints")
+    return out
+
+
+def _minimal(K):
+    """``K`` without the modes the central controller's generator leaves uncontrollable
+    or unobservable (the plant's, for ``central="zero"``), when ``K`` is stable."""
+    return minimal_realization(K, 1e-12) if K.nstates and is_stable(K) else K
+
+
+def _verified(st, d: Design, basis, K, t_start: float) -> MultiobjectiveDesign:
+    """Every channel of ``lft(P, K)`` checked exactly against its level."""
+    CL = lft(st.P, K, st.nmeas, st.ncon)
+    stable = bool(stability_margin(CL) > 0)
+    beta = float(d.gamma_opt)
+    Pobj = _subplant(st.P, st.nmeas, st.ncon, st.user_chans[0])
+    v = verify_controller(Pobj, K, st.nmeas, st.ncon)
+    target = max(float(d.gamma_target), float(v["gamma"])) if stable \
+        else float(d.gamma_target)
+    obj = ChannelResult(st.specs[0], "objective", target, float(v["gamma"]),
+                        float(v["peak_frequency"]),
+                        bool(v["stable"] and v["gamma"] <= target * (1 + NORM_RTOL)))
+    cons = tuple(check_channel(CL, ch, "constraint", s.bound)
+                 for ch, s in zip(st.user_chans[1:], st.specs[1:], strict=True))
+    reg = None if st.region is None else check_region(st.region, CL)
+    info = {"method": "youla-grid", "basis": repr(basis), "n_functions": basis.n_functions,
+            "conservative": False, "note": NOTE, "converged": d.info.get("converged"),
+            "iterations": d.info.get("iterations"), "grid_size": d.info.get("grid_size"),
+            "bounds": d.info.get("bounds"), "central": d.info.get("central"),
+            "solve_time": d.info.get("solve_time"),
+            "total_time": time.perf_counter() - t_start}
+    design = Design.from_controller(
+        "multiobjective-youla-grid", Pobj, st.nmeas, st.ncon, K, gamma_opt=beta,
+        gamma_opt_accuracy=max(float(v["gamma"]) - beta, 0.0), gamma_target=target,
+        info={**d.info, **info}, verification=v)
+    return MultiobjectiveDesign("youla-grid", st.P, st.nmeas, st.ncon, K, CL, stable, beta,
+                                max(float(v["gamma"]) - beta, 0.0), target, obj, cons, reg,
+                                design, info)
