@@ -1,7 +1,7 @@
 """The seed's robustness trade-off table: the GIMC cost under each set of constraints.
 
     PYTHONPATH=. python benchmarks/robust_gimc_table.py [--method youla|lmi]
-        [--pole 50] [--order 12]
+        [--program kyp|grid] [--pole 50] [--order 12]
 
 One row per constraint set (none, ‖T‖∞ ≤ 1, ‖T‖∞ ≤ 1 and ‖T_ud‖∞ ≤ 10, ‖T_ud‖∞ ≤ 10),
 every figure exact on the delivered GIMC loop: the method's level, the exact cost, the
@@ -30,11 +30,14 @@ def main() -> None:
     ap.add_argument("--method", default="youla", choices=("youla", "lmi"))
     ap.add_argument("--pole", type=float, default=50.0)
     ap.add_argument("--order", type=int, default=12)
+    ap.add_argument("--program", default="kyp", choices=("kyp", "grid"),
+                    help="method youla: one LMI per channel, or the gridded SOCP")
     args = ap.parse_args()
     problem = lg.load_problem(SEED)
-    opts = {"basis": Laguerre(args.pole, args.order)} if args.method == "youla" else {}
-    print(f"method {args.method}" + (f", Laguerre pole {args.pole:g}, {args.order + 1} "
-                                     "functions" if opts else ""))
+    opts = ({"basis": Laguerre(args.pole, args.order), "youla_program": args.program}
+            if args.method == "youla" else {})
+    print(f"method {args.method}" + (f" ({args.program}), Laguerre pole {args.pole:g}, "
+                                     f"{args.order + 1} functions" if opts else ""))
     print("| constraints | level | exact cost | rejection 0.1 rad/s (dB) | ||T|| | "
           "||T_ud|| | fastest Q pole | time (s) |")
     print("|---|---|---|---|---|---|---|---|")
