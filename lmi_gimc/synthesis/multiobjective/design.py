@@ -283,14 +283,11 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
     method : {"lmi", "youla"}
         ``"lmi"``: Scherer–Gahinet–Chilali state-space LMIs with a common Lyapunov
         matrix: the result is conservative (see :class:`MultiobjectiveDesign`).
-        ``"youla"``: ``K = Σ θ_k φ_k`` over ``basis`` with one bounded-real LMI per
-        channel (:mod:`.youla_route`; H∞ channels, a stable P with ``P22 = 0`` and
-        ``nu = ny = 1``): exact over the basis; ``backoff``, ``scale`` and the options
-        of the SGC passes do not apply.
+        ``"youla"``: Q over ``basis``, exact over it (``youla_program``; ``backoff``,
+        ``scale`` and the options of the SGC passes do not apply).
     backoff : float, default 0.01
-        The controller is designed at ``(1 + backoff)·optimum`` (the optimum is reached
-        only in the limit of controllers with unbounded gains). If that controller cannot be
-        built or does not verify, other coordinates, the other ``conditioning`` and then
+        The controller is designed at ``(1 + backoff)·optimum``. If it cannot be built or
+        does not verify, other coordinates, the other ``conditioning``, then
         ``4·backoff`` and ``20·backoff`` (at most 0.5) are tried (``info["backoff"]``,
         ``info["controller_attempts"]``).
     solver, solver_options
@@ -311,14 +308,11 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
         Rescaling passes of the optimum (:mod:`.passes`) and their relative stopping rule.
     basis : lmi_gimc.bases.Basis
         The controller's basis for ``method="youla"`` (its poles are the controller's).
-    youla_program : {"kyp", "grid"}
-        ``method="youla"``: one bounded-real LMI per channel (``"kyp"``), or the
-        frequency-gridded SOCP with every channel a constraint (``"grid"``,
-        :mod:`.youla_grid`: H∞ channels, any stabilisable P; Q's poles are the basis
-        poles, the central controller is ``K = 0`` for a stable P, else the H2 one).
-    youla_options : dict, optional
-        ``youla_program="grid"``: options of :func:`lmi_gimc.synthesis.youla.hinfsyn_youla`
-        (``tol``, ``grid``, ``max_iter``, ``central``, …).
+    youla_program, youla_options
+        ``method="youla"``: ``"kyp"`` (:mod:`.youla_route`, one bounded-real LMI per
+        channel; H∞ channels, a stable P with ``P22 = 0``, ``nu = ny = 1``) or ``"grid"``
+        (:mod:`.youla_grid`, the gridded SOCP; H∞ channels, any stabilisable P), and for
+        ``"grid"`` options of :func:`~lmi_gimc.synthesis.youla.hinfsyn_youla`.
 
     Returns
     -------
@@ -340,11 +334,7 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
     st = _setup(P, nmeas, ncon, minimize, constraints, region, method, backoff, solver,
                 solver_options, scale, formulation)
     if method == "youla":
-        if youla_program not in ("kyp", "grid"):
-            raise OptionError(f"youla_program must be 'kyp' or 'grid', got {youla_program!r}")
-        if youla_program == "grid":
-            return youla_grid.solve_grid(st, basis, t_start, youla_options)
-        return _youla(st, basis, t_start)
+        return _youla_route(st, basis, youla_program, youla_options, t_start)
     return _sgc(st, conditioning=conditioning, backoff=backoff, strictness=strictness,
                 kappa_max=kappa_max, max_passes=max_passes, pass_rtol=pass_rtol,
                 t_start=t_start)
@@ -373,6 +363,14 @@ def _sgc(st, *, conditioning, backoff, strictness, kappa_max, max_passes, pass_r
     raise VerificationError("no controller verified: " + " | ".join(failures),
                             status="not_verified", details={"optimum": optimum},
                             hint="a larger backoff, or looser constraints")
+
+
+def _youla_route(st: _Setup, basis, program: str, options, t_start: float):
+    if program not in ("kyp", "grid"):
+        raise OptionError(f"youla_program must be 'kyp' or 'grid', got {program!r}")
+    if program == "grid":
+        return youla_grid.solve_grid(st, basis, t_start, options)
+    return _youla(st, basis, t_start)
 
 
 def _youla(st: _Setup, basis, t_start: float) -> MultiobjectiveDesign:
