@@ -195,3 +195,37 @@ def _pole(P) -> float:
 
 def _channel_norm(mo, P, rows) -> float:
     return float(lg.hinf_norm(lg.lft(_rows(P, rows), mo.controller, 1, 1)))
+
+
+def _mimo_and_discrete():
+    """Seeded draws: the first two 2×2 and the first two discrete-time SISO S/KS problems."""
+    pop = [p for p in draw_population(200, 11) if "W3none" in p.name and "W2const" in p.name]
+    return ([p for p in pop if p.ncon == 2][:2]
+            + [p for p in pop if p.ncon == 1 and p.plant.dt][:2])
+
+
+def test_mimo_and_discrete_bounds_verify():
+    """The gridded route on 2×2 (one unstable) and discrete (ZOH, Tustin) draws: the KS
+    rows bounded at 0.9 of their value in the unconstrained design; every bound met
+    exactly, the objective not below the unconstrained one."""
+    draws = _mimo_and_discrete()
+    assert len(draws) == 4 and sum(bool(p.plant.dt) for p in draws) == 2
+    for p in draws:
+        P = p.plant
+        nz = P.noutputs - p.nmeas
+        S, KS = list(range(nz // 2)), list(range(nz // 2, nz))
+        basis = (lg.DiscreteLaguerre(0.5, 8, P.dt) if P.dt else Laguerre(1.0, 6))
+        run = dict(method="youla", youla_program="grid", basis=basis)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            free = lg.multiobjective(P, p.nmeas, p.ncon, minimize=lg.Hinf(z=S), **run)
+            ks = _norm_of(P, KS, p.nmeas, p.ncon, free.controller)
+            mo = lg.multiobjective(P, p.nmeas, p.ncon, minimize=lg.Hinf(z=S),
+                                   constraints=[lg.Hinf(z=KS, bound=0.9 * ks)], **run)
+        assert mo.verified and mo.stable, p.name
+        assert _norm_of(P, KS, p.nmeas, p.ncon, mo.controller) <= 0.9 * ks * (1 + RTOL)
+        assert mo.channels[0].norm >= free.channels[0].norm * (1 - 1e-3), p.name
+
+
+def _norm_of(P, rows, nmeas, ncon, K) -> float:
+    return float(lg.hinf_norm(lg.lft(_rows(P, rows, nmeas), K, nmeas, ncon)))
