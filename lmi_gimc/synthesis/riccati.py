@@ -250,6 +250,8 @@ class _Normalized:
     alpha: float = 0.0       # bilinear map of a discrete plant (0: continuous)
     #: the last deflation basis of each Riccati equation, reused while it holds
     deflations: dict[str, Deflation] = field(default_factory=dict)
+    #: the γ tests made so far, by γ (a level tested twice is tested once)
+    tests: dict[float, Any] = field(default_factory=dict)
 
     @property
     def n(self) -> int:
@@ -578,8 +580,15 @@ def _side_certain(s: CareSolution | None, passed: bool) -> bool:
 
 
 def _test(nrm: _Normalized, gamma: float) -> _Test:
-    """Conditions (i)–(iv) of [ZDG96, Thm 17.1] at γ on the normalised plant, D22 = 0."""
+    """Conditions (i)–(iv) of [ZDG96, Thm 17.1] at γ on the normalised plant, D22 = 0
+    (made once per γ: :attr:`_Normalized.tests`)."""
     gamma = float(gamma)
+    if gamma not in nrm.tests:
+        nrm.tests[gamma] = _new_test(nrm, gamma)
+    return nrm.tests[gamma]
+
+
+def _new_test(nrm: _Normalized, gamma: float) -> _Test:
     if not (gamma > 0 and math.isfinite(gamma)):
         return _Test(False, "gamma must be positive and finite", gamma, "D11")
     dbound = nrm.parrott
