@@ -733,13 +733,14 @@ def _next_gamma(lo: float, hi: float, lo_t, hi_t, history, feasible, gtol: float
     """The next γ to test: a root estimate inside the bracket, a bisection when stalled.
 
     Until a γ has failed, the step undershoots the feasible-side prediction by 5 % so
-    that a bracket forms; a second feasible point 2 % below the first starts the secant.
+    that a bracket forms; the second test, midway between the first feasible γ and the
+    lower end, either forms the bracket or starts the secant.
     Inside the bracket the root estimate is kept ``0.45·gtol·hi`` from either end, so a
     root next to an end is bracketed to the tolerance by the next test.
     """
     push = 0.45 * gtol * hi
     if len(feasible) < 2 and lo_t is None:
-        return max(hi / 1.02, lo + 0.5 * (hi - lo))
+        return lo + 0.5 * (hi - lo)
     r = _candidate(lo_t, hi_t, history, feasible)
     if lo_t is None:
         # each pass in a row at least squares the step: 0.8, 0.64, 0.41, then 0.25·hi
