@@ -110,3 +110,29 @@ def test_solve_cvxpy_reports_and_maps_statuses():
         conic.solve_cvxpy(bad, "CLARABEL", {}, "tiny LP")
     with pytest.raises(OptionError, match="rejects them"):
         conic.solve_cvxpy(ok, "CLARABEL", {"no_such_option": 1}, "tiny SDP")
+
+
+def test_faer_settings_solve_or_fall_back():
+    """faer_settings() is faer on one thread where the installed Clarabel solves with it,
+    else empty (Clarabel's default factorisation); either way a program solves with it."""
+    opts = conic.faer_settings()
+    assert opts in ({}, {"direct_solve_method": "faer", "max_threads": 1})
+    data = conic.ConicData(sp.csc_matrix((1, 1)), np.array([1.0]),
+                           sp.csc_matrix(np.array([[-1.0]])), np.array([-2.0]),
+                           [clarabel.NonnegativeConeT(1)])  # min x s.t. x >= 2
+    run = conic.run_clarabel(data, [opts])
+    assert run.status == "optimal" and abs(run.x[0] - 2.0) <= 1e-6
+
+
+def test_youla_factorisations_agree():
+    """The Youla SOCP with the default factorisation (faer when available) and with
+    Clarabel's qdldl: the same exact norm to the method's grid tolerance."""
+    import lmi_gimc as lg
+    from lmi_gimc.population import draw_problem
+
+    p = draw_problem(100003)  # a 2×2 S/KS problem: one LMI per frequency
+    a = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="youla")
+    b = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="youla",
+                   solver_options={"direct_solve_method": "qdldl"})
+    assert a.verified and b.verified
+    assert abs(a.gamma - b.gamma) <= 1e-3 * b.gamma

@@ -337,6 +337,26 @@ def clarabel_settings(options: dict[str, Any]):
     return st
 
 
+@lru_cache(maxsize=1)
+def faer_settings() -> dict[str, Any]:
+    """``{"direct_solve_method": "faer", "max_threads": 1}`` when the installed Clarabel
+    solves with the faer factorisation, else ``{}`` (its default, qdldl). One thread:
+    on the 2-core machines measured a second thread costs more than it gains
+    (benchmarks/RESULTS.md, "Clarabel settings")."""
+    import clarabel
+    import scipy.sparse as sp
+
+    opts = {"direct_solve_method": "faer", "max_threads": 1}
+    try:
+        settings = clarabel_settings(opts)
+        sol = clarabel.DefaultSolver(sp.csc_matrix((1, 1)), np.array([1.0]),
+                                     sp.csc_matrix(np.array([[-1.0]])), np.array([0.0]),
+                                     [clarabel.NonnegativeConeT(1)], settings).solve()
+    except Exception:  # noqa: BLE001 - any failure means: not available
+        return {}
+    return opts if str(sol.status) == "Solved" else {}
+
+
 def clarabel_status(sol, options: dict[str, Any], has_x: bool) -> str:
     """cvxpy's name for a Clarabel status; with ``accept_unknown`` (as in cvxpy) an
     "InsufficientProgress" stop that returned an iterate counts as "optimal_inaccurate"."""

@@ -129,7 +129,7 @@ from ..systems import (
     ss_matrices,
     statespace,
 )
-from .conic import INFEASIBLE, SOLVED, ConicData, run_clarabel, svec_index
+from .conic import INFEASIBLE, SOLVED, ConicData, faer_settings, run_clarabel, svec_index
 from .h2 import h2_gains
 from .result import Design, verify_controller
 
@@ -1504,8 +1504,11 @@ def _clarabel_run(data: ConicData, solver_options, retry: bool = True):
     Returns ``(status, z, solve_time, retries, error)``; a bad option is returned at once
     as a :class:`SolverError` (no retries).
     """
-    base = dict(solver_options or {})
-    attempts = [base] + [{**base, **r} for r in _CLARABEL_RETRIES if retry]
+    base = {**faer_settings(), **(solver_options or {})}
+    retries = list(_CLARABEL_RETRIES)
+    if base.get("direct_solve_method") == "faer":  # the default factorisation first
+        retries.insert(0, {"direct_solve_method": "qdldl"})
+    attempts = [base] + [{**base, **r} for r in retries if retry]
     try:
         run = run_clarabel(data, attempts)
     except SolverError as err:
