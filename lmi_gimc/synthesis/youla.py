@@ -78,7 +78,9 @@ every stabilising ``K``; ``R = Q`` for ``central="zero"``; for the GIMC plant ``
 and ``R = K = −Q_GIMC``): :class:`StepEnvelope` (step response of a closed-loop channel or
 of a :class:`Channel` ``T0 + T1 R T2``), :class:`PeakControl` (``|u(t)|`` for a step in
 ``w``), :class:`DCGain` / :class:`IntegralAction` (``R(0)``), :class:`HighFrequencyGain`
-(``σ̄(R(jω)) ≤ bound`` above a frequency). Time responses are exact (matrix exponentials).
+(``σ̄(R(jω)) ≤ bound`` above a frequency), :class:`HinfBound` (``‖lft(plant, K)‖∞ ≤
+bound`` for another channel with the same ``u`` and ``y``, verified exactly). Time
+responses are exact (matrix exponentials).
 If the program is infeasible, each specification is tried alone and then each left out,
 and :class:`InfeasibleError` names the culprits (``details["infeasible_specs"]``).
 
