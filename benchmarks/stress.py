@@ -486,7 +486,8 @@ def main(argv=None) -> int:
                     help=f"comma-separated subset of {','.join(METHODS)}")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "STRESS.md"),
                     help="markdown report (default benchmarks/STRESS.md)")
-    ap.add_argument("--raw", default=None, help="also write every result as JSON lines")
+    ap.add_argument("--raw", default=None, help="also write every result as JSON lines "
+                    "(with --reclassify: the merged, re-judged results; .gz compresses)")
     ap.add_argument("--reclassify", default=None, metavar="RAW",
                     help="judge the results of an earlier --raw file again (no runs) and "
                          "write the report")
@@ -531,8 +532,17 @@ def _reclassify(args, methods) -> int:
     text = text.replace(" at commit ", f" (re-judged from {Path(args.reclassify).name}"
                         f"{taken}) at commit ", 1)
     Path(args.out).write_text(text)
+    if args.raw:
+        _write_raw(args.raw, problems)
     print(text)
     return 0
+
+
+def _write_raw(path: str, problems: list[dict]) -> None:
+    opener = gzip.open if path.endswith(".gz") else open
+    with opener(path, "wt") as fh:
+        for pr in problems:
+            fh.write(json.dumps(pr, default=float) + "\n")
 
 
 def _campaign(args, methods) -> int:
@@ -566,9 +576,7 @@ def _campaign(args, methods) -> int:
     text = write_report(args, problems, methods, time.monotonic() - t0)
     Path(args.out).write_text(text)
     if args.raw:
-        with open(args.raw, "w") as fh:
-            for pr in problems:
-                fh.write(json.dumps(pr, default=float) + "\n")
+        _write_raw(args.raw, problems)
     print(text)
     return 0
 
