@@ -183,3 +183,14 @@ def test_bad_problem_file_keys(tmp_path, line, key):
     with pytest.raises(lg.ProblemError) as exc:
         lg.load_problem(path)
     assert exc.value.key == key
+
+
+def test_seed_robust_file_gridded_route(seed_robust):
+    """The robust file's three constraints on the gridded route (every channel a
+    constraint of the SOCP): all met exactly on the GIMC loop, Q's poles inside the
+    radius, and a cost no higher than the bounded-real route's over the same basis."""
+    g = lg.design_gimc(lg.load_problem(ROBUST), "youla", youla_program="grid")
+    assert g.multiobjective.method == "youla-grid"
+    _check_delivered(g, g.robust)
+    assert lg.hinf_norm(g.loop.complementary_sensitivity()) <= 1 + RTOL
+    assert g.design.gamma <= seed_robust.design.gamma * (1 + 1e-6)
