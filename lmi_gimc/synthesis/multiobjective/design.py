@@ -16,7 +16,6 @@ from ...systems import (
     balance_states,
     lft,
     partition,
-    ss_matrices,
     stability_margin,
     statespace,
 )
@@ -33,7 +32,7 @@ from .recovery import (
 )
 from .regions import Region, region_lmis, region_violation
 from .result import ChannelResult, MultiobjectiveDesign
-from .specs import H2, ChannelBlocks, Hinf, channel_blocks
+from .specs import H2, ChannelBlocks, Hinf, channel_blocks, subplant
 from .verification import NORM_RTOL, check_channel, check_region
 
 __all__ = ["multiobjective", "METHODS"]
@@ -131,14 +130,6 @@ def _controller(form: str, bs: PlantBlocks, D22s, su, sy, chans: list[ChannelBlo
     return K, Km
 
 
-def _subplant(P, nmeas: int, ncon: int, ch: ChannelBlocks):
-    """P restricted to the channel's ``w`` inputs and ``z`` outputs (plus u, y)."""
-    A, B, C, D = ss_matrices(P)
-    nw, nz = P.ninputs - ncon, P.noutputs - nmeas
-    cols = list(ch.w) + list(range(nw, P.ninputs))
-    rows = list(ch.z) + list(range(nz, P.noutputs))
-    return statespace(A, B[:, cols], C[rows, :], D[np.ix_(rows, cols)], P.dt)
-
 
 def _levels(specs, first=None) -> list:
     """SDP levels: γ for H∞, ν² for H2 (``first`` replaces the objective's)."""
@@ -217,7 +208,7 @@ def _objective(st: _Setup, K, CL, target: float):
     ch = st.user_chans[0]
     if isinstance(ch.spec, H2):
         return check_channel(CL, ch, "objective", target), None, None
-    Pc = _subplant(st.P, st.nmeas, st.ncon, ch)
+    Pc = subplant(st.P, st.nmeas, st.ncon, ch)
     v = verify_controller(Pc, K, st.nmeas, st.ncon)
     ok = bool(v["stable"] and v["gamma"] <= target * (1 + NORM_RTOL))
     return ChannelResult(ch.spec, "objective", float(target), v["gamma"],

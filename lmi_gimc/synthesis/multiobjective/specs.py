@@ -16,7 +16,8 @@ import numpy as np
 from ...errors import OptionError
 from ...systems import PlantBlocks, as_statespace, ss_matrices, statespace
 
-__all__ = ["Hinf", "H2", "Spec", "ChannelBlocks", "channel_blocks", "channel_map"]
+__all__ = ["Hinf", "H2", "Spec", "ChannelBlocks", "channel_blocks", "channel_map",
+           "subplant"]
 
 
 def _indices(value, name: str) -> tuple[int, ...] | None:
@@ -159,3 +160,12 @@ def channel_map(closed_loop, ch: ChannelBlocks):
     A, B, C, D = ss_matrices(as_statespace(closed_loop))
     w, z = list(ch.w), list(ch.z)
     return statespace(A, B[:, w], C[z, :], D[np.ix_(z, w)], closed_loop.dt)
+
+
+def subplant(P, nmeas: int, ncon: int, ch: ChannelBlocks):
+    """P restricted to the channel's ``w`` inputs and ``z`` outputs (plus u, y)."""
+    A, B, C, D = ss_matrices(P)
+    nw, nz = P.ninputs - ncon, P.noutputs - nmeas
+    cols = list(ch.w) + list(range(nw, P.ninputs))
+    rows = list(ch.z) + list(range(nz, P.noutputs))
+    return statespace(A, B[:, cols], C[rows, :], D[np.ix_(rows, cols)], P.dt)

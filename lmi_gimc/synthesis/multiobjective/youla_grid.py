@@ -18,12 +18,12 @@ from typing import Any
 import numpy as np
 
 from ...errors import OptionError, VerificationError
-from ...systems import is_stable, lft, ss_matrices, stability_margin, statespace
+from ...systems import is_stable, lft, stability_margin
 from ..result import Design, verify_controller
 from ..youla import HinfBound, hinfsyn_youla, minimal_realization
 from .regions import region_violation
 from .result import ChannelResult, MultiobjectiveDesign
-from .specs import H2, ChannelBlocks
+from .specs import H2, subplant
 from .verification import NORM_RTOL, check_channel, check_region
 
 __all__ = ["solve_grid", "NOTE"]
@@ -31,15 +31,6 @@ __all__ = ["solve_grid", "NOTE"]
 NOTE = ("Q over the basis with every channel a constraint of the gridded SOCP, the grid "
         "refined until each channel's exact norm meets its level: exact over the basis; "
         "the grid bound is a lower bound over this basis only")
-
-
-def _subplant(P, nmeas: int, ncon: int, ch: ChannelBlocks):
-    """P restricted to the channel's ``w`` inputs and ``z`` outputs (plus u, y)."""
-    A, B, C, D = ss_matrices(P)
-    nw, nz = P.ninputs - ncon, P.noutputs - nmeas
-    cols = list(ch.w) + list(range(nw, P.ninputs))
-    rows = list(ch.z) + list(range(nz, P.noutputs))
-    return statespace(A, B[:, cols], C[rows, :], D[np.ix_(rows, cols)], P.dt)
 
 
 def _check(st, basis) -> None:
@@ -57,8 +48,8 @@ def _check(st, basis) -> None:
 def _design(st, basis, youla_options: dict[str, Any]) -> Design:
     """The objective's Youla design with the constraints as HinfBound specifications."""
     chans = st.user_chans
-    Pobj = _subplant(st.P, st.nmeas, st.ncon, chans[0])
-    bounds = [HinfBound(_subplant(st.P, st.nmeas, st.ncon, ch), float(s.bound),
+    Pobj = subplant(st.P, st.nmeas, st.ncon, chans[0])
+    bounds = [HinfBound(subplant(st.P, st.nmeas, st.ncon, ch), float(s.bound),
                         name=s.label)
               for ch, s in zip(chans[1:], st.specs[1:], strict=True)]
     opts = {"central": "zero" if is_stable(st.P) else "h2", **youla_options}
@@ -95,7 +86,7 @@ def _verified(st, d: Design, basis, K, t_start: float) -> MultiobjectiveDesign:
     CL = lft(st.P, K, st.nmeas, st.ncon)
     stable = bool(stability_margin(CL) > 0)
     beta = float(d.gamma_opt)
-    Pobj = _subplant(st.P, st.nmeas, st.ncon, st.user_chans[0])
+    Pobj = subplant(st.P, st.nmeas, st.ncon, st.user_chans[0])
     v = verify_controller(Pobj, K, st.nmeas, st.ncon)
     target = max(float(d.gamma_target), float(v["gamma"])) if stable \
         else float(d.gamma_target)
