@@ -1863,17 +1863,23 @@ def _solve_on_basis(ctx: _Context, basis: Basis, grid: np.ndarray,
     return step
 
 
-def _bound_misses(ctx: _Context, K) -> list[tuple[Any, float, float]]:
-    """``(spec, exact norm, peak frequency)`` of every :class:`HinfBound` that ``K``
-    misses (norm ``inf``: its loop is unstable)."""
+def _bound_norms(ctx: _Context, K) -> list[tuple[int, Any, float, float, bool]]:
+    """``(index, spec, exact norm, peak frequency, met)`` of every :class:`HinfBound`
+    with ``K`` (norm ``inf``: its loop is unstable)."""
     out = []
-    for spec in ctx.specs:
+    for i, spec in enumerate(ctx.specs):
         if isinstance(spec, HinfBound):
             v = verify_controller(spec.plant, K, ctx.nmeas, ctx.ncon)
             norm = float(v["gamma"]) if v["stable"] else math.inf
-            if not norm <= float(spec.bound) * (1 + float(spec.rtol)):
-                out.append((spec, norm, float(v["peak_frequency"])))
+            met = bool(norm <= float(spec.bound) * (1 + float(spec.rtol)))
+            out.append((i, spec, norm, float(v["peak_frequency"]), met))
     return out
+
+
+def _bound_misses(ctx: _Context, K) -> list[tuple[Any, float, float]]:
+    """``(spec, exact norm, peak frequency)`` of every :class:`HinfBound` that ``K``
+    misses."""
+    return [(s, n, w) for _, s, n, w, met in _bound_norms(ctx, K) if not met]
 
 
 def _exact_bounds(ctx: _Context, compiled, K, record: dict) -> bool:
@@ -2271,15 +2277,8 @@ def _info(ctx: _Context, step: _Step, search: BasisSearch, Q, lower) -> dict[str
 
 def _bound_report(ctx: _Context, K) -> dict[str, dict[str, Any]]:
     """Per :class:`HinfBound`: its bound, the exact norm with ``K`` and whether it is met."""
-    out = {}
-    for i, spec in enumerate(ctx.specs):
-        if isinstance(spec, HinfBound):
-            v = verify_controller(spec.plant, K, ctx.nmeas, ctx.ncon)
-            norm = float(v["gamma"]) if v["stable"] else math.inf
-            out[_spec_name(spec, i)] = {
-                "bound": float(spec.bound), "norm": norm,
-                "met": bool(norm <= float(spec.bound) * (1 + float(spec.rtol)))}
-    return out
+    return {_spec_name(s, i): {"bound": float(s.bound), "norm": n, "met": met}
+            for i, s, n, _, met in _bound_norms(ctx, K)}
 
 
 def _polish(ctx: _Context, step: _Step) -> _Step:
