@@ -229,3 +229,27 @@ def test_mimo_and_discrete_bounds_verify():
 
 def _norm_of(P, rows, nmeas, ncon, K) -> float:
     return float(lg.hinf_norm(lg.lft(_rows(P, rows, nmeas), K, nmeas, ncon)))
+
+
+def test_more_bad_inputs_are_named(seed_rs):
+    """dense_points, a bound plant no controller stabilises, the route's basis and its
+    youla_options: each a library error naming the field."""
+    Pobj, Prs = seed_rs
+    run = dict(method="youla", basis=Laguerre(50, 4), central="zero")
+    with pytest.raises(lg.ProblemError, match="dense_points"):
+        lg.hinfsyn(Pobj, 1, 1, specs=[lg.HinfBound(Prs, 1.0, dense_points=0)], **run)
+    A, B, C, D = ss_matrices(Prs)
+    n = A.shape[0]
+    # an unstable mode that neither u nor y sees, visible in the channel's output
+    Au = np.block([[A, np.zeros((n, 1))], [np.zeros((1, n)), np.ones((1, 1))]])
+    Bu = np.vstack([B, [[1.0, 0.0]]])
+    Cu = np.hstack([C, np.array([[1.0], [0.0]])])
+    with pytest.raises(lg.ProblemError, match="no controller stabilises"):
+        lg.hinfsyn(Pobj, 1, 1, specs=[lg.HinfBound(statespace(Au, Bu, Cu, D, 0), 1.0)],
+                   **run)
+    p = _seed_without(robust_stability=True)
+    with pytest.raises(lg.OptionError, match="basis"):
+        lg.design_gimc(p, "youla", basis="laguerre", youla_program="grid")
+    with pytest.raises(lg.OptionError, match="youla_options: 'specs'"):
+        lg.design_gimc(p, "youla", basis=Laguerre(50, 4), youla_program="grid",
+                       youla_options={"specs": []})

@@ -337,12 +337,16 @@ def clarabel_settings(options: dict[str, Any]):
     return st
 
 
-@lru_cache(maxsize=1)
 def faer_settings() -> dict[str, Any]:
     """``{"direct_solve_method": "faer", "max_threads": 1}`` when the installed Clarabel
-    solves with the faer factorisation, else ``{}`` (its default, qdldl). One thread:
-    on the 2-core machines measured a second thread costs more than it gains
+    solves with the faer factorisation, else ``{}`` (its default, qdldl); a new dict on
+    every call. One thread: a second one costs more than it gains on two cores
     (benchmarks/RESULTS.md, "Clarabel settings")."""
+    return dict(_faer_settings())
+
+
+@lru_cache(maxsize=1)
+def _faer_settings() -> dict[str, Any]:
     import clarabel
     import scipy.sparse as sp
 

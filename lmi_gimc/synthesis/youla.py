@@ -1163,8 +1163,14 @@ def _compile_bound(spec: HinfBound, name: str, param: Parametrization,
         raise ProblemError(f"{name}: bound must be finite and > 0", key="specs")
     if not (0 < rtol < 0.1):
         raise ProblemError(f"{name}: rtol must be in (0, 0.1)", key="specs")
+    if isinstance(spec.dense_points, bool) or not isinstance(spec.dense_points, int) \
+            or spec.dense_points < 1:
+        raise ProblemError(f"{name}: dense_points must be a positive integer", key="specs")
     b = param.blocks
     Pc = _bound_plant(spec, name, b, dt)
+    if not verify_controller(Pc, param.controller(), b.ny, b.nu)["stable"]:
+        raise ProblemError(f"{name}: the plant has modes no controller stabilises (its "
+                           "loop with the central controller is unstable)", key="specs")
     return _Compiled(name, hf=spec, amap=_PlantMap(Pc, b.ny, b.nu, param.youla_map))
 
 
@@ -1508,7 +1514,7 @@ def _clarabel_run(data: ConicData, solver_options, retry: bool = True):
     """
     base = {**faer_settings(), **(solver_options or {})}
     retries = list(_CLARABEL_RETRIES)
-    if base.get("direct_solve_method") == "faer":  # the default factorisation first
+    if base.get("direct_solve_method") == "faer":  # qdldl is the first retry
         retries.insert(0, {"direct_solve_method": "qdldl"})
     attempts = [base] + [{**base, **r} for r in retries if retry]
     try:
@@ -1692,24 +1698,26 @@ def _program(ctx: _Context, basis: Basis, compiled, grid: np.ndarray,
             bound = float(c.hf.bound)
             if isinstance(c.hf, HinfBound):
                 bound *= 1 + 0.5 * float(c.hf.rtol)
-            hf.append((_without_constant(d, w, bound, c), bound))
+                d = _without_constant(d, w, bound, c)
+            hf.append((d, bound))
     nth = basis.n_functions * ctx.param.blocks.nu * ctx.param.blocks.ny
     return _Program(_norm_data(r), minimize, compiled, hf, nth)
 
 
 def _without_constant(d: _NormData, w: np.ndarray, bound: float, c: _Compiled) -> _NormData:
-    """``d`` without the frequencies where the bounded map does not depend on θ (its
-    coefficients below 1e-9 of their largest, e.g. ``T(0) = 1`` for every Q when K0
-    integrates): a constant cone on its boundary leaves the solver no interior. Raises
-    InfeasibleError if such a constant value exceeds the bound."""
+    """``d`` of a :class:`HinfBound` without the frequencies where the bounded map does
+    not depend on θ (coefficients below 1e-12 of their largest: rounding, e.g. at
+    ``T(0) = 1`` for every Q when K0 integrates): a constant cone on its boundary leaves
+    the solver no interior. Raises InfeasibleError if such a constant value exceeds the
+    bound."""
     F = d.X0.shape[0]
     coef = np.abs(d.Xt).reshape(F, -1).max(axis=1) if d.Xt.size else np.zeros(F)
-    const = coef <= 1e-9 * max(float(coef.max(initial=0.0)), 1e-300)
+    const = coef <= 1e-12 * max(float(coef.max(initial=0.0)), 1e-300)
     if not np.any(const):
         return d
     value = (np.linalg.norm(d.X0[const].reshape(int(const.sum()), -1), axis=1)
              if d.kind == "soc" else _sigma(d.X0[const]))
-    if np.any(value > bound + 1e-9):
+    if np.any(value > bound * (1 + 1e-12)):
         k = int(np.argmax(value))
         raise InfeasibleError(
             f"specification {c.name}: at {w[const][k]:.6g} rad/s the bounded map is "
@@ -1770,8 +1778,11 @@ def _hf_violations(ctx: _Context, dd: _DenseData, Theta: np.ndarray) -> bool:
     for c, wq, (R1, R2, R3), Phi in dd.hf:
         sq = _sigma(R1 + R2 @ np.einsum("fk,kij->fij", Phi, Theta) @ R3)
         # 1e-9 absolute: a bound of 0 is met to rounding
-        rtol = c.hf.rtol if isinstance(c.hf, HinfBound) else ctx.tol
-        bad = _local_maxima(sq, float(c.hf.bound) * (1 + rtol) + 1e-9, 10)
+        if isinstance(c.hf, HinfBound):
+            level = float(c.hf.bound) * (1 + float(c.hf.rtol))
+        else:  # 1e-9 absolute: a bound of 0 is met to rounding
+            level = float(c.hf.bound) * (1 + ctx.tol) + 1e-9
+        bad = _local_maxima(sq, level, 10)
         if bad.size:
             ok = False
             c.hf_grid = np.unique(np.concatenate([c.hf_grid, wq[bad]]))
@@ -1842,9 +1853,13 @@ def _solve_on_basis(ctx: _Context, basis: Basis, grid: np.ndarray,
         if not pts.size:
             step = _step_of(ctx, basis, pending, history)
             if step.gamma <= level and hf_ok:
-                hf_ok = _exact_bounds(ctx, compiled, step.K, history[-1])
+                hf_ok, grown = _exact_bounds(ctx, compiled, step.K, history[-1])
                 if hf_ok:
                     step.converged, step.stop_reason = True, "converged"
+                    break
+                if not grown:
+                    reason = ("HinfBound missed at its own grid points: "
+                              + ", ".join(history[-1]["bound_misses"]))
                     break
             pts = _peak_points(history[-1]["peak_frequency"], ctx.top)
         if sol.beta >= futile_above:  # refining cannot make this basis worth it
@@ -1882,17 +1897,20 @@ def _bound_misses(ctx: _Context, K) -> list[tuple[Any, float, float]]:
     return [(s, n, w) for _, s, n, w, met in _bound_norms(ctx, K) if not met]
 
 
-def _exact_bounds(ctx: _Context, compiled, K, record: dict) -> bool:
-    """Are the :class:`HinfBound` specifications met exactly with ``K``? A miss adds its
-    peak to the bound's own grid; ``record`` gets the misses."""
-    misses = _bound_misses(ctx, K)
-    for spec, _, w in misses:
+def _exact_bounds(ctx: _Context, compiled, K, record: dict) -> tuple[bool, bool]:
+    """``(met, grown)``: are the :class:`HinfBound` specifications met exactly with
+    ``K``, and did a miss add a new point (its peak) to its bound's own grid? ``record``
+    gets the misses."""
+    misses = [(i, s, n, w) for i, s, n, w, met in _bound_norms(ctx, K) if not met]
+    grown = False
+    for _, spec, _, w in misses:
         c = next(c for c in compiled if c.hf is spec)
-        c.hf_grid = np.unique(np.concatenate([c.hf_grid, _peak_points(w, ctx.top)]))
+        new = np.unique(np.concatenate([c.hf_grid, _peak_points(w, ctx.top)]))
+        grown = grown or new.size > c.hf_grid.size
+        c.hf_grid = new
     if misses:
-        record["bound_misses"] = {_spec_name(s, ctx.specs.index(s)): n
-                                  for s, n, _ in misses}
-    return not misses
+        record["bound_misses"] = {_spec_name(s, i): n for i, s, n, _ in misses}
+    return not misses, grown
 
 
 def _step_of(ctx: _Context, basis: Basis, pending, history) -> _Step:
@@ -2096,6 +2114,8 @@ def _grow(ctx: _Context, kind: str, basis_tol: float, grid: np.ndarray,
         improved = step.gamma < previous * (1 - basis_tol)
         if best is None or _better(ctx, step, best):
             best = step
+        if _has_bounds(ctx) and _bound_misses(ctx, best.K):
+            improved = True  # a larger basis may meet the bounds
         if not improved:
             reason = _no_improvement(sizes, basis_tol, step.stop_reason == FUTILE)
             break
@@ -2114,13 +2134,17 @@ def _grow(ctx: _Context, kind: str, basis_tol: float, grid: np.ndarray,
     return best, search
 
 
+def _has_bounds(ctx: _Context) -> bool:
+    return any(isinstance(s, HinfBound) for s in ctx.specs)
+
+
 def _better(ctx: _Context, step: _Step, best: _Step) -> bool:
-    """Is ``step`` a better design than ``best``: a lower exact norm, and with
-    :class:`HinfBound` specifications not a step that misses them where ``best`` meets
-    them?"""
-    if any(isinstance(s, HinfBound) for s in ctx.specs) and best.converged \
-            and not step.converged:
-        return False
+    """Is ``step`` a better design than ``best``? With :class:`HinfBound` specifications
+    a step that meets them beats one that misses them; otherwise the lower exact norm."""
+    if _has_bounds(ctx):
+        meets, best_meets = not _bound_misses(ctx, step.K), not _bound_misses(ctx, best.K)
+        if meets != best_meets:
+            return meets
     return step.gamma < best.gamma
 
 
@@ -2310,8 +2334,9 @@ def _polish(ctx: _Context, step: _Step) -> _Step:
         return step
     if _bound_misses(ctx, K) and not _bound_misses(ctx, step.K):
         return step
+    converged = gamma <= step.beta * (1 + ctx.tol) and not _bound_misses(ctx, K)
     polished = _Step(step.basis, sol.theta, step.beta, step.status, Q, K, ver, gamma,
-                     float(sig.max()), step.grid, gamma <= step.beta * (1 + ctx.tol),
+                     float(sig.max()), step.grid, converged,
                      step.stop_reason, step.history, step.build_time + sol.build_time,
                      step.solve_time + sol.solve_time, step.retries + sol.retries)
     polished.polished = float(np.linalg.norm(step.theta)), float(np.linalg.norm(sol.theta))

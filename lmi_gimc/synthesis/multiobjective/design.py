@@ -130,7 +130,6 @@ def _controller(form: str, bs: PlantBlocks, D22s, su, sy, chans: list[ChannelBlo
     return K, Km
 
 
-
 def _levels(specs, first=None) -> list:
     """SDP levels: γ for H∞, ν² for H2 (``first`` replaces the objective's)."""
     out = [s.bound if isinstance(s, Hinf) else s.bound**2 for s in specs[1:]]

@@ -12,11 +12,13 @@ The grid bound is a lower bound over the basis only (not over all controllers).
 
 from __future__ import annotations
 
+import inspect
 import time
 from typing import Any
 
 import numpy as np
 
+from ...bases import Basis
 from ...errors import OptionError, VerificationError
 from ...systems import is_stable, lft, stability_margin
 from ..result import Design, verify_controller
@@ -28,6 +30,9 @@ from .verification import NORM_RTOL, check_channel, check_region
 
 __all__ = ["solve_grid", "NOTE"]
 
+#: keywords of hinfsyn_youla that the route sets itself
+_SET_HERE = {"P", "nmeas", "ncon", "basis", "specs"}
+
 NOTE = ("Q over the basis with every channel a constraint of the gridded SOCP, the grid "
         "refined until each channel's exact norm meets its level: exact over the basis; "
         "the grid bound is a lower bound over this basis only")
@@ -37,12 +42,23 @@ def _check(st, basis) -> None:
     if any(isinstance(s, H2) for s in st.specs):
         raise OptionError("youla_program='grid' takes H∞ channels only (use "
                           "youla_program='kyp' or method='lmi' for H2)")
-    if basis is None:
-        raise OptionError("basis: method='youla' needs a basis (lmi_gimc.bases.Basis)")
+    if not isinstance(basis, Basis):
+        raise OptionError(f"basis: method='youla' needs a basis (lmi_gimc.bases.Basis), "
+                          f"got {type(basis).__name__}")
     if st.region is not None and np.any(region_violation(st.region, basis.poles,
                                                          st.P.dt or 0) > 0):
         raise OptionError(f"region: basis poles outside {st.region.describe(st.P.dt or 0)}"
                           " (Q's poles are the basis poles)")
+
+
+def _youla_options(options: dict[str, Any]) -> dict[str, Any]:
+    """``youla_options`` checked against :func:`hinfsyn_youla`'s keywords."""
+    taken = set(inspect.signature(hinfsyn_youla).parameters) - _SET_HERE
+    unknown = sorted(set(options) - taken)
+    if unknown:
+        raise OptionError(f"youla_options: {unknown[0]!r} is not an option of the gridded "
+                          f"route (it takes {sorted(taken)})")
+    return dict(options)
 
 
 def _design(st, basis, youla_options: dict[str, Any]) -> Design:
@@ -50,9 +66,9 @@ def _design(st, basis, youla_options: dict[str, Any]) -> Design:
     chans = st.user_chans
     Pobj = subplant(st.P, st.nmeas, st.ncon, chans[0])
     bounds = [HinfBound(subplant(st.P, st.nmeas, st.ncon, ch), float(s.bound),
-                        name=s.label)
+                        rtol=NORM_RTOL, name=s.label)
               for ch, s in zip(chans[1:], st.specs[1:], strict=True)]
-    opts = {"central": "zero" if is_stable(st.P) else "h2", **youla_options}
+    opts = {"central": "zero" if is_stable(st.P) else "h2", **_youla_options(youla_options)}
     return hinfsyn_youla(Pobj, st.nmeas, st.ncon, basis=basis, specs=bounds, **opts)
 
 
