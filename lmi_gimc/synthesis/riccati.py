@@ -1257,7 +1257,7 @@ def _deliver(P, nmeas: int, ncon: int, nrm: _Normalized, search: _Search, gamma,
     step = max(backoff, 1e-3)
     last = ""
     for raises in range(_MAX_RAISES):
-        t = _test(nrm, target) if target != search.gamma_opt else search.test
+        t = _test(nrm, target)
         if t.ok:
             try:
                 K, cond_Z = _controller(nrm, t)

@@ -1661,6 +1661,8 @@ class _Context:
     solver: str
     solver_options: dict[str, Any] | None
     interface: str
+    #: exact HinfBound norms per controller (:func:`_bound_norms`), by ``id(K)``
+    bound_norms: dict[int, tuple] = field(default_factory=dict)
 
 
 @dataclass
@@ -1880,7 +1882,10 @@ def _solve_on_basis(ctx: _Context, basis: Basis, grid: np.ndarray,
 
 def _bound_norms(ctx: _Context, K) -> list[tuple[int, Any, float, float, bool]]:
     """``(index, spec, exact norm, peak frequency, met)`` of every :class:`HinfBound`
-    with ``K`` (norm ``inf``: its loop is unstable)."""
+    with ``K`` (norm ``inf``: its loop is unstable); verified once per controller."""
+    cached = ctx.bound_norms.get(id(K))
+    if cached is not None and cached[0] is K:
+        return cached[1]
     out = []
     for i, spec in enumerate(ctx.specs):
         if isinstance(spec, HinfBound):
@@ -1888,6 +1893,7 @@ def _bound_norms(ctx: _Context, K) -> list[tuple[int, Any, float, float, bool]]:
             norm = float(v["gamma"]) if v["stable"] else math.inf
             met = bool(norm <= float(spec.bound) * (1 + float(spec.rtol)))
             out.append((i, spec, norm, float(v["peak_frequency"]), met))
+    ctx.bound_norms[id(K)] = (K, out)  # K kept alive: its id is not reused
     return out
 
 
@@ -2332,9 +2338,10 @@ def _polish(ctx: _Context, step: _Step) -> _Step:
     Q, K, ver, gamma, _ = _verify(ctx, step.basis, Theta, sig)
     if not (ver["stable"] and (gamma <= step.beta * (1 + ctx.tol) or gamma <= step.gamma)):
         return step
-    if _bound_misses(ctx, K) and not _bound_misses(ctx, step.K):
+    misses = _bound_misses(ctx, K)
+    if misses and not _bound_misses(ctx, step.K):
         return step
-    converged = gamma <= step.beta * (1 + ctx.tol) and not _bound_misses(ctx, K)
+    converged = gamma <= step.beta * (1 + ctx.tol) and not misses
     polished = _Step(step.basis, sol.theta, step.beta, step.status, Q, K, ver, gamma,
                      float(sig.max()), step.grid, converged,
                      step.stop_reason, step.history, step.build_time + sol.build_time,

@@ -367,9 +367,7 @@ def _youla(st: _Setup, basis, t_start: float) -> MultiobjectiveDesign:
     """The Youla route (:mod:`.youla_route`): solve, realise K, verify like the SGC route."""
     b = partition(st.P, st.nmeas, st.ncon)
     youla_route.check_plant(b, basis)
-    if st.region is not None and np.any(region_violation(st.region, basis.poles, 0) > 0):
-        raise OptionError(f"region: basis poles outside {st.region.describe(0)} (the "
-                          "controller's poles are the basis poles)")
+    youla_route.check_basis(basis, st.region, 0)
     sol = youla_route.solve_youla(b, st.user_chans, [s.bound for s in st.specs[1:]], basis,
                                   st.solver, st.options)
     K = basis.realize(sol.theta)

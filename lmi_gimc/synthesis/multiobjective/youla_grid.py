@@ -16,17 +16,14 @@ import inspect
 import time
 from typing import Any
 
-import numpy as np
-
-from ...bases import Basis
 from ...errors import OptionError, VerificationError
 from ...systems import is_stable, lft, stability_margin
 from ..result import Design, verify_controller
 from ..youla import HinfBound, hinfsyn_youla, minimal_realization
-from .regions import region_violation
 from .result import ChannelResult, MultiobjectiveDesign
 from .specs import H2, subplant
 from .verification import NORM_RTOL, check_channel, check_region
+from .youla_route import check_basis
 
 __all__ = ["solve_grid", "NOTE"]
 
@@ -42,13 +39,7 @@ def _check(st, basis) -> None:
     if any(isinstance(s, H2) for s in st.specs):
         raise OptionError("youla_program='grid' takes H∞ channels only (use "
                           "youla_program='kyp' or method='lmi' for H2)")
-    if not isinstance(basis, Basis):
-        raise OptionError(f"basis: method='youla' needs a basis (lmi_gimc.bases.Basis), "
-                          f"got {type(basis).__name__}")
-    if st.region is not None and np.any(region_violation(st.region, basis.poles,
-                                                         st.P.dt or 0) > 0):
-        raise OptionError(f"region: basis poles outside {st.region.describe(st.P.dt or 0)}"
-                          " (Q's poles are the basis poles)")
+    check_basis(basis, st.region, st.P.dt or 0)
 
 
 def _youla_options(options: dict[str, Any]) -> dict[str, Any]:

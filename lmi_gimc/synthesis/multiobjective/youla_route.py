@@ -31,6 +31,7 @@ from ...errors import OptionError
 from ...systems import PlantBlocks, is_stable, ss_matrices, statespace
 from ..conic import solve_cvxpy
 from ..youla import minimal_realization
+from .regions import region_violation
 from .specs import H2, ChannelBlocks
 
 __all__ = ["ChannelRealization", "check_plant", "channel_realization", "solve_youla",
@@ -45,12 +46,21 @@ NOTE = ("K = sum of theta_k phi_k over the basis, one Lyapunov matrix per channe
 MINIMAL_RTOL = 1e-9
 
 
-def check_plant(b: PlantBlocks, basis) -> None:
-    """Raise OptionError unless the route applies: continuous time, ``nu = ny = 1``, a
-    stable ``P`` with ``P22 = 0`` and a continuous-time :class:`Basis`."""
+def check_basis(basis, region, dt: float) -> None:
+    """Raise OptionError unless ``basis`` is a :class:`Basis` whose poles (the poles the
+    Youla routes add to the loop) lie in ``region`` (None: no region)."""
     if not isinstance(basis, Basis):
         raise OptionError(f"basis: method='youla' needs a lmi_gimc.bases.Basis (e.g. "
                           f"Laguerre(50, 20)), got {type(basis).__name__}")
+    if region is not None and np.any(region_violation(region, basis.poles, dt) > 0):
+        raise OptionError(f"region: basis poles outside {region.describe(dt)} (the "
+                          "controller's poles include the basis poles)")
+
+
+def check_plant(b: PlantBlocks, basis) -> None:
+    """Raise OptionError unless the route applies: continuous time, ``nu = ny = 1``, a
+    stable ``P`` with ``P22 = 0`` and a continuous-time :class:`Basis`."""
+    check_basis(basis, None, 0)
     if b.dt or not basis.continuous:
         raise OptionError("method='youla': continuous-time plants and bases only")
     if b.nu != 1 or b.ny != 1:
