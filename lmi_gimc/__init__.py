@@ -5,7 +5,7 @@ The public API, as a table of contents:
 Systems and norms
     hinf_norm, frequency_response, lft, partition, is_stable
 Generalized plants and assumptions
-    mixed_sensitivity_plant, gimc_plant, check_assumptions
+    mixed_sensitivity_plant, gimc_plant, left_coprime (the residual of GIMC), check_assumptions
 Synthesis (one result type for every method)
     hinfsyn(P, nmeas, ncon, method="lmi" | "riccati" | "youla"), h2syn, h2_norm, Design
 Youla bases and specifications
@@ -31,6 +31,7 @@ from __future__ import annotations
 from .assumptions import Assumption, check_assumptions, failed_assumptions
 from .bases import FIR, DiscreteLaguerre, Kautz, Laguerre, OrthonormalBasis
 from .compare import CompareRow, compare, compare_table, rows_to_markdown
+from .coprime import CoprimeFactors, left_coprime
 from .errors import (
     AssumptionError,
     ImproperSystemError,
@@ -91,6 +92,8 @@ __all__ = [
     "gimc_plant",
     "q_from_controller",
     "controller_from_q",
+    "left_coprime",
+    "CoprimeFactors",
     "check_assumptions",
     "failed_assumptions",
     "Assumption",

@@ -5,7 +5,9 @@ controller ``u = K y`` with positive feedback, closed loop ``lft(P, K)``.
 
 GIMC sign convention
 --------------------
-The GIMC controller of Zhou & Ren with ``Ũ = K0, Ṽ = I, Ñ = G_N, M̃ = I`` is implemented as
+The GIMC controller of Zhou & Ren with ``Ũ = K0, Ṽ = I`` and, for a stable ``G_N``,
+``Ñ = G_N, M̃ = I`` (an unstable ``G_N`` has the coprime factors of
+:mod:`lmi_gimc.coprime`) is implemented as
 
     u = K0·(r − y) − Q·f,        f = y − G_N·u        (residual of the internal model)
 
@@ -29,6 +31,7 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
+from .coprime import left_coprime
 from .errors import SystemError_
 from .systems import as_statespace, is_stable, ss_matrices, statespace
 
@@ -163,7 +166,9 @@ def gimc_plant(G_N, K0=None, W1=None, W2=None, W3=None, *, form: str = "open") -
     Inputs ``[d (ny); v (nu)]``: output disturbance ``d`` and the inner control ``v``
     (``u = K0 e + v``). Outputs ``[z1; z2; z3; f (ny)]`` with the measured residual
     ``f = y − G_N u``, which at the nominal plant equals ``d`` whatever ``v`` is: the
-    model-matching structure (``P22 = 0``) that makes every map affine in Q.
+    model-matching structure (``P22 = 0``) that makes every map affine in Q. For an
+    unstable ``G_N`` the residual is ``f = M̃ y − Ñ u = M̃ d`` of the left coprime factors
+    of :mod:`lmi_gimc.coprime` (below, a stable ``G_N`` has ``M̃ = I``, ``Ñ = G_N``).
 
     ``form="open"`` (default, the paper's Section 3): the outer loop is left open, so
 
@@ -171,7 +176,9 @@ def gimc_plant(G_N, K0=None, W1=None, W2=None, W3=None, *, form: str = "open") -
 
     and Q is designed independently of K0 (the separation GIMC is built for); the real
     disturbance map is then ``S0 (1 − G_N Q)``, the product of the outer and inner
-    rejection (the source paper's formulation).
+    rejection (the source paper's formulation). For an unstable ``G_N`` the open form is
+    that of ``Ñ``: ``z1 = W1 (I − Ñ Q) d``, ``z3 = W3 Ñ Q d``, and the real disturbance map
+    ``S0 M̃^{-1} (I − Ñ Q) M̃`` (SISO: ``S0 (1 − Ñ Q)``).
 
     ``form="closed"``: K0 closed, the weights act on the true closed-loop maps of the
     GIMC loop at the nominal plant,
@@ -184,21 +191,38 @@ def gimc_plant(G_N, K0=None, W1=None, W2=None, W3=None, *, form: str = "open") -
 
     In both forms the controller ``v = K f`` of ``lft(P, K)`` gives ``Q = −K``, and since
     ``P22 = 0`` internal stability of the design is stability of Q (P itself is stable).
+    With K0 the closed form ranges over every stabilising controller that keeps K0's
+    structure: ``T_yd = S0 − S0 G_N Q M̃`` where ``S0 G_N`` vanishes at K0's unstable poles
+    (integral action stays); for a stable K0 it is every stabilising controller.
 
-    Requires a stable G_N (the internal model runs open loop in the GIMC implementation)
-    and, for ``form="closed"``, a K0 that stabilises G_N.
+    For ``form="closed"`` with an unstable G_N, K0 must stabilise G_N.
     """
     if form not in GIMC_FORMS:
         raise SystemError_(f"form must be one of {GIMC_FORMS}, got {form!r}")
-    Gs = as_statespace(G_N, name="G_N")
-    if not is_stable(Gs):
-        raise SystemError_("G_N must be stable for GIMC (its internal model runs open loop)")
+    factors = left_coprime(G_N)
+    unstable = bool(factors.L.any())
+    if unstable and form == "closed" and K0 is None:
+        raise SystemError_("G_N is unstable: the closed form needs the K0 that stabilises it")
+    # the open form designs on Ñ (= G_N when G_N is stable)
+    Gs = factors.N if form == "open" else as_statespace(G_N, name="G_N")
     ny, nu, dt = Gs.noutputs, Gs.ninputs, Gs.dt
     W1s, W2s, W3s = _weights(W1, W2, W3, ny, nu, "gimc_plant")
+    Ks = as_statespace(K0, name="K0") if form == "closed" and K0 is not None else None
+    A, B, Cc, Dc = _nominal_loop(Gs, Ks)
+    if form == "closed" and unstable:
+        if not is_stable(statespace(A, B, Cc, Dc, dt)):
+            raise SystemError_("K0 does not stabilise G_N (the closed-form loop is unstable)")
+        A, B, Cc = _measure_residual((A, B, Cc), factors, nu)
+    return _weighted_plant((A, B, Cc, Dc), W1s, W2s, W3s, ny, nu, dt)
+
+
+def _nominal_loop(Gs, Ks):
+    """The loop ``y = G u + d``, ``u = −K0 y + v`` (``Ks`` None: the loop open), inputs
+    ``[d; v]``, outputs ``[y; u; d − y; f = d]``: ``(A, B, C, D)``."""
     Ag, Bg, Cg, Dg = ss_matrices(Gs)
     ng = Ag.shape[0]
-    if form == "closed" and K0 is not None:
-        Ks = as_statespace(K0, name="K0")
+    ny, nu = Gs.noutputs, Gs.ninputs
+    if Ks is not None:
         if Ks.ninputs != ny or Ks.noutputs != nu:
             raise SystemError_(f"K0 is {Ks.noutputs}x{Ks.ninputs}; expected {nu}x{ny}")
         Ak, Bk, Ck, Dk = ss_matrices(Ks)
@@ -233,7 +257,20 @@ def gimc_plant(G_N, K0=None, W1=None, W2=None, W3=None, *, form: str = "open") -
         np.hstack([np.eye(ny) - Yd, -Yv]),
         np.hstack([np.eye(ny), np.zeros((ny, nu))]),
     ])
-    return _weighted_plant((A, B, Cc, Dc), W1s, W2s, W3s, ny, nu, dt)
+    return A, B, Cc, Dc
+
+
+def _measure_residual(core, factors, nu: int):
+    """The core loop with the measurement ``f = M̃ d`` (the observer error states
+    ``e' = (A + L C) e + L d``, ``f = C e + d``) in place of ``f = d``."""
+    A, B, Cc = core
+    Am, Bm, Cm, _ = ss_matrices(factors.M)
+    n, ne, ny = A.shape[0], Am.shape[0], Cm.shape[0]
+    A = np.block([[A, np.zeros((n, ne))], [np.zeros((ne, n)), Am]])
+    B = np.vstack([B, np.hstack([Bm, np.zeros((ne, nu))])])
+    Ce = np.zeros((Cc.shape[0], ne))
+    Ce[-ny:] = Cm
+    return A, B, np.hstack([Cc, Ce])
 
 
 def q_from_controller(K) -> ct.StateSpace:

@@ -2,16 +2,20 @@
 
 Sign convention (derived in :mod:`lmi_gimc.formulation`)::
 
-    u = K0 (r − y) − Q f,     f = y − G_N u,     y = G u + d
+    u = K0 (r − y) − Q f,     f = M̃ y − Ñ u,     y = G u + d
 
-With ``G = G_N`` the residual is ``f = d`` and
+with ``G_N = M̃^{-1} Ñ`` the left coprime factors of :mod:`lmi_gimc.coprime`: ``M̃ = I``,
+``Ñ = G_N`` (``f = y − G_N u``) for a stable ``G_N``, an observer residual for an unstable
+one. With ``G = G_N`` the residual is ``f = M̃ d`` and, for a stable ``G_N``,
 
     T_yr = K0 G_N S0          (independent of Q)
     T_yd = S0 (1 − G_N Q)
     T_ur = K0 S0,   T_ud = −S0 (K0 + Q)
     T    = S0 G_N (K0 + Q)    (the map seen by a multiplicative uncertainty)
 
-with ``S0 = (I + G_N K0)^{-1}`` (SISO formulas; the realisation below is MIMO).
+with ``S0 = (I + G_N K0)^{-1}`` (SISO formulas; the realisation below is MIMO). For any
+``G_N``, ``T_yd = S0 (I − G_N Q M̃)`` (SISO: ``S0 (1 − Ñ Q)``) and ``T_yr`` is again
+independent of Q.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
+from .coprime import residual_gain
 from .errors import SystemError_
 from .norms import hinf_norm
 from .serialize import json_number
@@ -56,7 +61,8 @@ def gimc_closed_loop(G, G_N, K0, Q=None) -> ct.StateSpace:
     disturbance: ``y = G (u + d_u) + d``), outputs
     ``[y (ny); u (nu); f (ny)]`` (plant output, control, residual). ``Q=None`` gives the
     plain loop with K0 alone. The realisation keeps the states of G, K0, the internal model
-    G_N and Q, so its eigenvalues decide *internal* stability of the implementation.
+    G_N (an observer for an unstable G_N, :func:`lmi_gimc.coprime.residual_gain`) and Q, so
+    its eigenvalues decide *internal* stability of the implementation.
     """
     Gs, Ns, Ks = (as_statespace(X, name=nm) for X, nm in ((G, "G"), (G_N, "G_N"), (K0, "K0")))
     ny, nu = Ns.noutputs, Ns.ninputs
@@ -118,9 +124,10 @@ def gimc_closed_loop(G, G_N, K0, Q=None) -> ct.StateSpace:
     A[ik] = -Bk @ Yx
     A[ik, ik] += Ak
     B[ik] = Bk @ (Rw - Yw)
-    A[im] = Bm @ Ux
+    L = residual_gain(Ns)  # the internal model observes G_N through f (0 if G_N stable)
+    A[im] = Bm @ Ux - L @ Fx
     A[im, im] += Am
-    B[im] = Bm @ Uw
+    B[im] = Bm @ Uw - L @ Fw
     A[iq] = Bq @ Fx
     A[iq, iq] += Aq
     B[iq] = Bq @ Fw

@@ -25,6 +25,7 @@ from typing import Any, NamedTuple
 import control as ct
 import numpy as np
 
+from .coprime import left_coprime
 from .errors import OptionError, ProblemError
 from .formulation import GIMC_FORMS, gimc_plant, mixed_sensitivity_plant, q_from_controller
 from .gimc import (
@@ -167,7 +168,8 @@ class _SpecReader:
 def _integral_action(r: _SpecReader, key: str, value) -> IntegralAction | None:
     if not isinstance(value, bool):
         raise r.fail(key, f"expected true or false, got {value!r}")
-    return IntegralAction(r.problem.plant, name=key) if value else None
+    # the inner factor is M̃^{-1} (I − Ñ Q) M̃: zero at DC when Q(0) = Ñ(0)^{-1}
+    return IntegralAction(left_coprime(r.problem.plant).N, name=key) if value else None
 
 
 def _dc_gain(r: _SpecReader, key: str, value) -> DCGain:
@@ -196,10 +198,10 @@ def _disturbance_envelope(r: _SpecReader, key: str, value) -> StepEnvelope:
     G = as_statespace(r.problem.plant)
     one = ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.eye(1))
     S0 = ct.feedback(one, as_statespace(r.problem.K0) * G)
-    # y = S0 (1 − G_N Q) d = S0 (1 + G_N Qy) d  with Qy = −Q
+    # y = S0 (1 − G_N Q M̃) d = S0 (1 + G_N Qy M̃) d  with Qy = −Q (S0 G_N is stable)
     return StepEnvelope(t=t, lower=np.where(t >= ts, -band, -under),
                         upper=np.where(t >= ts, band, math.inf),
-                        channel=Channel(T0=S0, T1=S0 * G, T2=1.0), name=key)
+                        channel=Channel(T0=S0, T1=S0 * G, T2=left_coprime(G).M), name=key)
 
 
 _SPEC_READERS: Mapping[str, Callable[[_SpecReader, str, Any], Any]] = {
@@ -315,7 +317,8 @@ def design_gimc(problem: Problem, method: str = "lmi", *, form: str | None = Non
     Parameters
     ----------
     problem : Problem
-        Must have a K0 (the outer controller) and a stable plant.
+        Must have a K0 (the outer controller) that stabilises the plant; an unstable
+        plant gets the coprime residual of :mod:`lmi_gimc.coprime`.
     method : str
         ``"lmi"``, ``"riccati"``, ``"youla"`` (or ``"package.module:function"``, see
         :func:`synthesis_function`).
@@ -386,6 +389,15 @@ def pole_list(sys) -> list[list[float]]:
             for z in sorted(poles(sys), key=lambda z: (abs(z), z.imag))]
 
 
+def _similar(M: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """``M^{-1} S M`` per frequency; NaN where ``M`` is singular (a pole of G_N there)."""
+    out = np.full_like(S, np.nan)
+    for k in range(S.shape[0]):
+        if np.linalg.cond(M[k]) < 1e12:
+            out[k] = np.linalg.solve(M[k], S[k] @ M[k])
+    return out
+
+
 @dataclass
 class GimcDesign:
     """A GIMC design: the Youla parameter, its H∞ design and the analysis of the loop.
@@ -449,19 +461,24 @@ class GimcDesign:
         """Improvement of disturbance rejection by the inner loop, in dB, at
         :data:`REJECTION_FREQUENCIES`.
 
-        At the nominal plant ``T_yd,GIMC = S0 (I − G_N Q)`` and ``T_yd,PI = S0``, so the
-        improvement is ``−20 log10 σ̄(I − G_N Q(jω))`` (for SISO exactly
-        ``20 log10(|T_yd,PI| / |T_yd,GIMC|)``; defined at ω = 0 even though both loops
-        reject a constant disturbance completely there).
+        At the nominal plant ``T_yd,GIMC = S0 (I − G_N Q M̃)`` and ``T_yd,PI = S0``, so the
+        improvement is ``−20 log10 σ̄(I − G_N Q M̃(jω))`` (``M̃ = I`` for a stable G_N, see
+        :mod:`lmi_gimc.coprime`; for SISO exactly ``20 log10(|T_yd,PI| / |T_yd,GIMC|)``;
+        defined at ω = 0 even though both loops reject a constant disturbance completely
+        there).
         """
         w = np.asarray(REJECTION_FREQUENCIES, dtype=float)
         return dict(zip(REJECTION_FREQUENCIES, self._improvement(w).tolist(), strict=True))
 
     def _improvement(self, w):
-        # I − G_N(jω) Q(jω) from the responses of the two factors: the solves scale with
-        # the cube of each factor's order rather than of their sum
-        G = frequency_response(self.loop.G_N, w)
+        # I − G_N Q M̃ = M̃^{-1} (I − Ñ Q) M̃ from the responses of the factors (finite at
+        # poles of G_N on the axis for SISO); the solves scale with the cube of each
+        # factor's order rather than of their sum
+        M, N, _ = left_coprime(self.loop.G_N)
+        G = frequency_response(N, w)
         S = np.eye(G.shape[1])[None] - G @ frequency_response(self.Q, w)
+        if M.nstates and S.shape[1] > 1:
+            S = _similar(frequency_response(M, w), S)
         s = np.abs(S[:, 0, 0]) if S.shape[1:] == (1, 1) else \
             np.linalg.svd(S, compute_uv=False)[:, 0]
         with np.errstate(divide="ignore"):

@@ -29,20 +29,21 @@ import control as ct
 import numpy as np
 
 from .bases import Laguerre
+from .coprime import left_coprime
 from .errors import OptionError, ProblemError
 from .formulation import gimc_plant
 from .problem import Problem
 from .synthesis.multiobjective import Hinf, MultiobjectiveDesign, Region, multiobjective
 from .systems import as_statespace, poles, ss_matrices, statespace
 
-__all__ = ["RobustSpec", "robust_spec", "robust_plant", "design_robust", "ROBUST_KEYS",
-           "DEFAULT_LAGUERRE"]
+__all__ = ["RobustSpec", "robust_spec", "robust_plant", "design_robust", "default_laguerre",
+           "ROBUST_KEYS", "DEFAULT_LAGUERRE_ORDER"]
 
 #: keys of a problem file's ``[design]`` table read here
 ROBUST_KEYS = ("robust_stability", "control_bound", "pole_radius")
-#: ``(pole rad/s, order)`` of the Laguerre basis of ``method="youla"`` unless given; the
-#: pole is capped at half the pole radius
-DEFAULT_LAGUERRE = (50.0, 12)
+#: Order of the Laguerre basis of ``method="youla"`` unless given (its pole: see
+#: :func:`default_laguerre`)
+DEFAULT_LAGUERRE_ORDER = 12
 
 
 @dataclass(frozen=True)
@@ -134,6 +135,10 @@ def robust_plant(problem: Problem, form: str, spec: RobustSpec):
     ``"objective"``, ``"robust_stability"``, ``"control"`` (present when constrained)."""
     G, K0 = problem.plant, problem.K0
     ny, nu = problem.ny, problem.nu
+    if form == "open" and left_coprime(G).L.any():
+        raise OptionError("form: robust constraints on an unstable plant need form "
+                          "'closed' (the open form designs Q on the factor Ñ as if it acted "
+                          "on d; the loop's maps have it act on the residual f = M̃ d)")
     if spec.robust_stability and ny * nu != 1 and problem.uncertainty is not None and \
             problem.uncertainty.kind == "multiplicative":
         raise OptionError("robust_stability: for a MIMO plant only output_multiplicative "
@@ -165,12 +170,31 @@ def _constraints(spec: RobustSpec, rows: dict) -> list:
     return out
 
 
+def default_laguerre(problem: Problem, spec: RobustSpec) -> Laguerre:
+    """The Laguerre basis of the Youla route: the problem's ``[design.laguerre]``
+    (``pole``, ``order``), else the plant's time scale — the geometric mean of the
+    magnitudes of G_N's nonzero poles (1 rad/s without any) — and
+    :data:`DEFAULT_LAGUERRE_ORDER` functions; the pole is capped at half the pole radius.
+    """
+    table = problem.design.get("laguerre")
+    if table is not None:
+        pole, order = float(table["pole"]), int(table["order"])
+    else:
+        mags = np.abs(poles(as_statespace(problem.plant)))
+        mags = mags[mags > 0]
+        pole = float(np.exp(np.mean(np.log(mags)))) if mags.size else 1.0
+        order = DEFAULT_LAGUERRE_ORDER
+    if spec.pole_radius is not None:
+        pole = min(pole, spec.pole_radius / 2)
+    return Laguerre(pole, order)
+
+
 def design_robust(problem: Problem, method: str, form: str, spec: RobustSpec,
                   **options) -> MultiobjectiveDesign:
     """Minimise the problem's cost subject to ``spec`` (:func:`lmi_gimc.multiobjective`).
 
     ``method``: ``"lmi"`` (SGC) or ``"youla"`` (``basis=`` an
-    :class:`lmi_gimc.bases.Basis`, default a Laguerre basis, :data:`DEFAULT_LAGUERRE`).
+    :class:`lmi_gimc.bases.Basis`, default :func:`default_laguerre`).
     Raises OptionError for another method or a plant pole outside ``pole_radius``.
     """
     if method not in ("lmi", "youla"):
@@ -194,10 +218,7 @@ def design_robust(problem: Problem, method: str, form: str, spec: RobustSpec,
     if method == "youla" and "youla_program" in problem.design:
         options.setdefault("youla_program", problem.design["youla_program"])
     if method == "youla" and options.get("basis") is None:
-        pole, order = DEFAULT_LAGUERRE
-        if spec.pole_radius is not None:
-            pole = min(pole, spec.pole_radius / 2)
-        options["basis"] = Laguerre(pole, order)
+        options["basis"] = default_laguerre(problem, spec)
     return multiobjective(P, problem.ny, problem.nu, minimize=Hinf(z=rows["objective"]),
                           constraints=_constraints(spec, rows), region=region,
                           method=method, **options)

@@ -20,9 +20,10 @@ Conventions
 * Poles of a transfer-function matrix are taken entry by entry, as written (no pole-zero
   cancellation): a weight is stable when every entry's denominator has its roots in the
   open left half-plane (inside the unit circle for discrete time).
-* GIMC needs the internal model ``f = y - G_N u`` to be stable, hence a stable ``G_N``:
-  ``require_stable_plant`` defaults to ``True`` when ``K0`` is given and to ``False``
-  otherwise (plain mixed-sensitivity problems may have unstable plants).
+* The plant may be unstable: GIMC then measures the residual of a left coprime
+  factorisation (:mod:`lmi_gimc.coprime`) and needs a K0 that stabilises the plant.
+  ``require_stable_plant = true`` demands a stable ``G_N`` (the paper's GIMC, whose
+  internal model ``f = y - G_N u`` runs open loop).
 """
 
 from __future__ import annotations
@@ -234,7 +235,7 @@ class Problem:
     path : str or None
         File the problem was read from.
     require_stable_plant : bool or None
-        Demand a stable ``G_N``; ``None`` (default) resolves to ``K0 is not None``.
+        Demand a stable ``G_N``; ``None`` (default) resolves to ``False``.
 
     Notes
     -----
@@ -1152,7 +1153,7 @@ class _Checker(_Reporter):
             if not isinstance(getattr(p, k), str):
                 raise self.fail(k, f"expected a string, got {_describe(getattr(p, k))}")
         if p.require_stable_plant is None:
-            object.__setattr__(p, "require_stable_plant", p.K0 is not None)
+            object.__setattr__(p, "require_stable_plant", False)
         elif not isinstance(p.require_stable_plant, bool):
             raise self.fail("require_stable_plant",
                             f"expected true or false, got {_describe(p.require_stable_plant)}")
@@ -1244,8 +1245,8 @@ class _Checker(_Reporter):
         if all(_is_zero(n) for row in _entries(p.plant) for n, _ in row):
             raise self.fail("plant", "plant is identically zero")
         if p.require_stable_plant:
-            why = ("GIMC needs a stable nominal plant (the internal model f = y - G_N u "
-                   "runs open loop); set require_stable_plant = false to skip this check")
+            why = ("require_stable_plant = true demands a stable nominal plant (the "
+                   "internal model f = y - G_N u then runs open loop)")
             self.stable("plant", p.plant, why)
 
     def sizes(self, p: Problem) -> None:
@@ -1386,12 +1387,29 @@ class _Checker(_Reporter):
             parser.choice(p.design["youla_program"], "design.youla_program", _YOULA_PROGRAMS)
         if "robust_stability" in p.design:
             parser.boolean(p.design["robust_stability"], "design.robust_stability")
+        if "laguerre" in p.design:
+            _check_laguerre(parser, p.design["laguerre"])
         for key in ("control_bound", "pole_radius"):
             if key in p.design:
                 value = parser.number(p.design[key], f"design.{key}", "a positive number")
                 if not (math.isfinite(value) and value > 0):
                     raise parser.fail(f"design.{key}", f"must be positive and finite, got "
                                                        f"{value!r}")
+
+
+def _check_laguerre(parser: _Parser, value) -> None:
+    """``[design.laguerre]``: ``pole`` (rad/s, positive) and ``order`` (integer ≥ 0)."""
+    table = parser.table(value, "design.laguerre")
+    parser.check_keys(table, ("pole", "order"), "design.laguerre")
+    for k in ("pole", "order"):
+        if k not in table:
+            raise parser.fail("design.laguerre", f"missing key {k!r} (a table "
+                                                 "{pole = rad/s, order = N})")
+    pole = parser.number(table["pole"], "design.laguerre.pole", "a positive number")
+    if not pole > 0:
+        raise parser.fail("design.laguerre.pole", f"must be positive, got {pole!r}")
+    if parser.integer(table["order"], "design.laguerre.order") < 0:
+        raise parser.fail("design.laguerre.order", f"must be >= 0, got {table['order']!r}")
 
 
 # --------------------------------------------------------------------------------------

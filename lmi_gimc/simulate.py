@@ -190,13 +190,28 @@ def _check_sampling(n, bound, kinds) -> None:
                           f"got {tuple(kinds)!r}")
 
 
+def _pole_perturbation(roots: np.ndarray, draw: np.ndarray):
+    """Δ that moves the stable roots of the plant's denominator by up to ±30 % (the
+    unstable ones stay: Δ must be stable), keeping the DC gain; None when a moved root
+    leaves the left half-plane."""
+    stable = roots.real < 0
+    old = roots[stable]
+    f = 1 + 0.3 * draw[stable]
+    new = old.real * f + 1j * old.imag * f
+    if old.size == 0 or np.any(new.real >= 0):
+        return None
+    den_old, den_new = np.real(np.poly(old)), np.real(np.poly(new))
+    scale = den_new[-1] / den_old[-1]
+    return ct.tf(den_old * scale, den_new) - 1
+
+
 def sample_perturbed_plants(G_N, n: int, bound: float = 1.0, *, seed: int = 0,
                             kinds=PERTURBATION_KINDS) -> list[PerturbedPlant]:
     """Random SISO plants ``G_N (1 + Δ)`` with stable Δ and ``‖Δ‖∞ < bound``.
 
     Kinds (cycled): ``gain`` (Δ = c, |c| < bound); ``lag`` (an unmodelled first-order lag,
     Δ = −c·τs/(τs + 1), τ log-uniform in [1e-3, 1] s, |c| < bound); ``poles`` (the
-    denominator of G_N with its roots moved by up to ±30 %, kept when ``‖Δ‖∞ < bound``).
+    stable roots of G_N's denominator moved by up to ±30 %, kept when ``‖Δ‖∞ < bound``).
     Each sample carries its exact ``‖Δ‖∞`` from :func:`lmi_gimc.hinf_norm`.
 
     Raises :class:`~lmi_gimc.LinearSystemError` for a plant that is not SISO and
@@ -224,14 +239,9 @@ def sample_perturbed_plants(G_N, n: int, bound: float = 1.0, *, seed: int = 0,
             tau = 10 ** rng.uniform(-3, 0)
             delta = ct.tf([-abs(c) * tau, 0.0], [tau, 1.0])
         else:  # "poles"
-            factors = 1 + 0.3 * rng.uniform(-1, 1, size=len(roots))
-            new_roots = roots.real * factors + 1j * roots.imag * factors
-            new_den = np.real(np.poly(new_roots)) * den[0]
-            if np.any(np.real(np.roots(new_den)) >= 0):
+            delta = _pole_perturbation(roots, rng.uniform(-1, 1, size=len(roots)))
+            if delta is None:
                 continue
-            # keep the DC gain so the perturbation is about dynamics
-            scale = new_den[-1] / den[-1] if den[-1] != 0 else 1.0
-            delta = ct.tf(den * scale, new_den) - 1
         dn = hinf_norm(ct.ss(delta))
         if not np.isfinite(dn) or dn >= bound:
             continue

@@ -38,6 +38,8 @@ FILES = {
                              "dt": "0.005"},
     "sp_example_3_8_mimo": {"param": "W2.constant=1.5", "axis": "W2.constant=1,3",
                             "dt": "0.01"},
+    "unstable_nmp_gimc": {"param": "W2.constant=0.2", "axis": "W2.constant=0.1,0.3",
+                          "dt": "0.01"},
 }
 #: shipped files whose [design] table constrains the design (robust GIMC): designed with
 #: the methods that take constraints, in their own tests below

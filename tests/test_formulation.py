@@ -105,9 +105,17 @@ def test_q_from_controller_sign():
     assert close(frequency_response(q_from_controller(-Q), W), frequency_response(Q, W))
 
 
-def test_gimc_needs_stable_plant_and_weights():
-    with pytest.raises(LinearSystemError, match="stable"):
-        gimc_plant(ct.tf([1], [1, -1]), K0, W1, None, W3)
+def test_gimc_plant_checks_its_plant_and_weights():
+    unstable = ct.tf([1], [1, -1])
+    # an unstable G_N needs, in the closed form, a K0 that stabilises it
+    with pytest.raises(LinearSystemError, match="does not stabilise"):
+        gimc_plant(unstable, K0, W1, None, W3, form="closed")
+    with pytest.raises(LinearSystemError, match="needs the K0"):
+        gimc_plant(unstable, None, W1, None, W3, form="closed")
+    # an unstable mode the output does not see: no stable residual
+    hidden = ct.ss(np.diag([1.0, -1.0]), [[1.0], [1.0]], [[0.0, 1.0]], [[0.0]])
+    with pytest.raises(LinearSystemError, match="output does not see"):
+        gimc_plant(hidden, K0, W1, None, W3)
     with pytest.raises(LinearSystemError, match="at least one"):
         gimc_plant(G_N, K0)
     with pytest.raises(LinearSystemError, match="form"):

@@ -116,7 +116,7 @@ def test_seed_values():
     assert p.param_value("W1.hf_gain") == pytest.approx(0.1111)
     assert p.param_value("W3.corner") == pytest.approx(math.sqrt(10 * 300), rel=1e-9)
     assert p.W2 is None
-    assert p.require_stable_plant is True
+    assert p.require_stable_plant is False
     assert p.uncertainty == UncertaintySpec(kind="multiplicative", bound=1.0, weight=None)
     sc = p.scenario
     assert (sc.reference_time, sc.reference_amplitude) == (0.0, 1.0)
@@ -257,14 +257,15 @@ def test_zero_weight():
 
 def test_unstable_plant_with_k0():
     unstable = {"num": [1.0], "den": [1.0, -1.0]}
-    expect_error({"plant": unstable, "K0": 10.0}, "plant", "unstable",
-                 "require_stable_plant")
-    # without K0 the plant may be unstable (plain mixed sensitivity)
+    # GIMC takes an unstable plant (coprime residual) when K0 stabilises it
+    p = problem_from_dict({"plant": unstable, "K0": 10.0})
+    assert p.K0 is not None and p.require_stable_plant is False
+    expect_error({"plant": unstable, "K0": 0.5}, "K0", "does not stabilise")
     p = problem_from_dict({"plant": unstable, "W1": 1.0})
     assert p.require_stable_plant is False
-    # explicit override: K0 = 10 stabilises 1/(s - 1)
-    p = problem_from_dict({"plant": unstable, "K0": 10.0, "require_stable_plant": False})
-    assert p.K0 is not None
+    # the check on demand
+    expect_error({"plant": unstable, "K0": 10.0, "require_stable_plant": True}, "plant",
+                 "unstable", "require_stable_plant")
     expect_error({"plant": unstable, "require_stable_plant": True}, "plant", "unstable")
 
 

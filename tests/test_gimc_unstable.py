@@ -1,0 +1,177 @@
+"""GIMC on unstable plants: the coprime residual f = M̃ y − Ñ u (issue 18).
+
+Reference values are independent computations: the plain mixed-sensitivity optimum of the
+same plant and weights (a stable K0 makes the GIMC controllers every stabilising one),
+the loop's own realisation (GimcLoop) against the closed-form maps, and the three design
+methods against each other.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import control as ct
+import numpy as np
+import pytest
+
+import lmi_gimc as lg
+
+PROBLEM = Path(__file__).resolve().parent.parent / "problems" / "unstable_nmp_gimc.toml"
+W = np.logspace(-3, 3, 61)
+
+
+def _static(M):
+    M = np.atleast_2d(np.asarray(M, dtype=float))
+    return ct.ss(np.zeros((0, 0)), np.zeros((0, M.shape[1])), np.zeros((M.shape[0], 0)), M)
+
+#: relative agreement of two exact optima from two methods (the LMI's stated accuracy
+#: on this problem is ~1e-6; the Riccati optimum is good to 1e-8)
+GAMMA_RTOL = 1e-5
+#: exact norms on the robust constraint (the gridded route meets its bounds to 1e-6)
+BOUND_RTOL = 1e-6
+
+G_SISO = ct.tf([1.0, -2.0], [0.2, 0.9, -0.5])  # (s − 2)/((s − 0.5)(0.2 s + 1))
+G_MIMO = ct.ss(ct.tf([[[1.0], [0.5]], [[0.2], [2.0]]],
+                     [[[1.0, -1.0], [1.0, 2.0]], [[1.0, 1.0], [1.0, 3.0]]]))
+
+
+def _resp(sys, w=W):
+    return lg.frequency_response(sys, w)
+
+
+@pytest.mark.parametrize("G", [G_SISO, G_MIMO], ids=["siso", "mimo"])
+def test_left_coprime_factors(G):
+    """M̃, Ñ stable, M̃^{-1} Ñ = G and normalised (M̃ M̃* + Ñ Ñ* = I on the axis)."""
+    f = lg.left_coprime(G)
+    assert lg.is_stable(f.M) and lg.is_stable(f.N)
+    M, N, Gw = _resp(f.M), _resp(f.N), _resp(ct.ss(G))
+    np.testing.assert_allclose(np.linalg.solve(M, N), Gw, rtol=1e-9, atol=1e-12)
+    MMh = M @ np.conj(np.swapaxes(M, 1, 2)) + N @ np.conj(np.swapaxes(N, 1, 2))
+    np.testing.assert_allclose(MMh, np.broadcast_to(np.eye(M.shape[1]), MMh.shape),
+                               atol=1e-9)
+
+
+def test_left_coprime_discrete_and_stable():
+    Gd = ct.sample_system(ct.ss(G_SISO), 0.05, method="zoh")
+    f = lg.left_coprime(Gd)
+    assert lg.is_stable(f.M) and lg.is_stable(f.N)
+    w = np.linspace(0.01, 0.99 * np.pi / 0.05, 40)
+    np.testing.assert_allclose(_resp(f.N, w) / _resp(f.M, w), _resp(Gd, w), rtol=1e-9)
+    # a stable plant keeps the paper's open-loop internal model: M̃ = I, Ñ = G_N
+    stable = lg.left_coprime(ct.tf([9000.0], [1.0, 30.0, 700.0, 1000.0]))
+    assert not stable.L.any() and stable.M.nstates == 0
+
+
+@pytest.fixture(scope="module")
+def designs():
+    p = lg.load_problem(PROBLEM)
+    return {m: lg.design_gimc(p, m) for m in ("lmi", "riccati", "youla")}
+
+
+def test_problem_file_three_methods_agree(designs):
+    """Every method's Q verified, the implementation internally stable, and the optima
+    agree (LMI and Riccati to 1e-5, Youla within 1 %)."""
+    ref = designs["riccati"].design.gamma_opt
+    for m, g in designs.items():
+        assert g.design.verified and g.loop.is_stable(), m
+        assert g.design.gamma >= ref * (1 - GAMMA_RTOL), m  # no delivered norm below γ_opt
+        json.dumps(g.summary())
+    assert designs["lmi"].design.gamma_opt == pytest.approx(ref, rel=GAMMA_RTOL)
+    assert designs["youla"].design.gamma == pytest.approx(ref, rel=1e-2)
+
+
+def test_interpolation_limits_hold(designs):
+    """The file's [paper] limits (‖S‖∞, ‖T‖∞ ≥ (z + p)/(z − p) = 5/3 for the RHP pole
+    and zero) hold for every delivered loop: exact norms of the loops' own maps."""
+    paper = lg.load_problem(PROBLEM).paper
+    for m, g in designs.items():
+        S = lg.hinf_norm(g.loop.maps()["yd"])
+        T = lg.hinf_norm(g.loop.complementary_sensitivity())
+        assert S >= paper["S_peak_lower_bound"] * (1 - 1e-9), m
+        assert T >= paper["T_peak_lower_bound"] * (1 - 1e-9), m
+
+
+def test_loop_maps_are_the_coprime_formulas(designs):
+    """T_yd = S0 (1 − Ñ Q) and T_yr = K0 G S0 (independent of Q) on the loop's own
+    realisation; the PI loop alone and the GIMC loop both internally stable."""
+    g = designs["lmi"]
+    G, K0 = ct.ss(g.problem.plant), ct.ss(g.problem.K0)
+    N = lg.left_coprime(G).N
+    S0 = ct.feedback(_static(1.0), K0 * G)
+    maps = g.loop.maps()
+    np.testing.assert_allclose(_resp(maps["yd"]), _resp(S0 * (1 - N * g.Q)), rtol=1e-8,
+                               atol=1e-12)
+    np.testing.assert_allclose(_resp(maps["yr"]), _resp(ct.feedback(K0 * G, 1)),
+                               rtol=1e-8, atol=1e-12)
+    assert g.tracking_deviation < 1e-8 and g.pi_loop.is_stable()
+    # the reported improvement is the ratio of the two loops' disturbance responses
+    imp = g.rejection_improvement_db[1.0]
+    pi, gimc = (abs(_resp(lp.maps()["yd"], [1.0])[0, 0, 0]) for lp in (g.pi_loop, g.loop))
+    assert imp == pytest.approx(20 * np.log10(pi / gimc), abs=1e-9)
+
+
+@pytest.mark.parametrize("G, K0", [(G_SISO, ct.tf([-0.5], [1.0])),
+                                   (G_MIMO, _static(np.diag([3.0, 1.0])))],
+                         ids=["siso", "mimo"])
+def test_closed_form_with_stable_k0_is_the_plain_optimum(G, K0):
+    """With a stable K0, the closed-form GIMC design ranges over every stabilising
+    controller: its optimum is the plain S/KS optimum of the same plant and weights."""
+    n = ct.ss(G).noutputs
+    W1 = ct.ss(ct.tf([0.5, 0.1], [1.0, 1e-3])) * _static(np.eye(n))
+    W2 = _static(0.1 * np.eye(n))
+    assert lg.is_stable(ct.feedback(ct.ss(G) * ct.ss(K0), _static(np.eye(n))))
+    P = lg.gimc_plant(G, K0, W1, W2, None, form="closed")
+    gimc = lg.hinfsyn(P, n, n, method="riccati")
+    plain = lg.hinfsyn(lg.mixed_sensitivity_plant(G, W1, W2, None), n, n, method="riccati")
+    assert gimc.verified and plain.verified
+    assert gimc.gamma_opt == pytest.approx(plain.gamma_opt, rel=1e-7)
+    loop = lg.GimcLoop(ct.ss(G), ct.ss(K0), lg.q_from_controller(gimc.controller))
+    assert loop.is_stable()
+
+
+def test_robust_design_on_the_unstable_plant():
+    """‖W_Δ T‖∞ ≤ 1 for the file's uncertainty (0.5), closed form: met exactly by the
+    gridded Youla route and by the SGC LMIs; the nominal loop is not robustly stable
+    without it. The open form (Q designed on Ñ acting on d) is refused for it."""
+    p = lg.load_problem(PROBLEM)
+    with pytest.raises(lg.OptionError, match="form 'closed'"):
+        lg.design_gimc(p, "youla", robust_stability=True)
+    free = lg.design_gimc(p, "youla", form="closed")
+    assert not free.robust_stability["GIMC"].holds
+    for method, opts in (("youla", {"youla_program": "grid"}), ("lmi", {})):
+        g = lg.design_gimc(p, method, form="closed", robust_stability=True, **opts)
+        assert g.multiobjective.verified and g.loop.is_stable(), method
+        assert g.robust_stability["GIMC"].peak <= 1 + BOUND_RTOL, method
+        assert g.design.gamma >= free.design.gamma * (1 - 1e-2), method
+
+
+def test_integral_action_spec_uses_the_factor():
+    """``integral_action`` on an unstable plant: Q(0) = Ñ(0)^{-1}, so the inner factor
+    1 − Ñ Q vanishes at DC."""
+    p = lg.load_problem(PROBLEM)
+    p = dataclasses.replace(p, design={**p.design, "youla": {"integral_action": True}})
+    g = lg.design_gimc(p, "youla")
+    N0 = _resp(lg.left_coprime(p.plant).N, [0.0])[0, 0, 0]
+    Q0 = _resp(g.Q, [0.0])[0, 0, 0]
+    assert abs(1 - N0 * Q0) < 1e-6
+    assert g.design.verified and g.loop.is_stable()
+
+
+def test_perturbed_plants_and_simulation(designs):
+    g = designs["youla"]
+    plants = lg.simulate.sample_perturbed_plants(g.problem.plant, 9, 0.5, seed=3)
+    assert len(plants) == 9 and all(pp.delta_norm < 0.5 for pp in plants)
+    responses, unstable = lg.simulate.monte_carlo(g.loop, g.problem.scenario, plants)
+    assert len(responses) + unstable == 9
+    r = g.responses["GIMC"]
+    assert np.all(np.isfinite(r.Y)) and abs(r.y[-1] - 1.0) < 0.05  # PI: tracks the step
+
+
+def test_cli_designs_the_unstable_problem(capsys):
+    from lmi_gimc.cli import main
+
+    assert main(["design", str(PROBLEM), "--method", "riccati"]) == 0
+    out = capsys.readouterr().out
+    assert "unstable_nmp_gimc" in out and "verified" in out
