@@ -30,6 +30,7 @@ from typing import Any
 import control as ct
 import numpy as np
 
+from .coprime import left_coprime
 from .errors import LmiGimcError
 from .norms import hinf_norm
 from .systems import as_statespace, is_continuous, is_stable, lft, ss_matrices, statespace
@@ -346,7 +347,8 @@ def discrete_implementation(result, dt: float, *, method: str = "tustin",
 # --------------------------------------------------------------------------------------
 _CONVENTIONS = {
     "gimc": "u = K0 (r − y) − Q f with the residual f = y − G_N u (K0 and G_N as in the "
-            "problem file); K is the H∞ controller of the Q-design plant, v = K f, so "
+            "problem file; for an unstable G_N, f = M y − N u with the coprime factors in "
+            "M and N); K is the H∞ controller of the Q-design plant, v = K f, so "
             "Q = −K. Each file holds x' = A x + B in, out = C x + D in (x[k+1] in "
             "discrete time).",
     "mixed_sensitivity": "u = K (r − y): K is an ordinary negative-feedback controller. "
@@ -366,6 +368,9 @@ def export_design(result, directory, *, discrete: DiscreteImplementation | None 
     systems = {"K": result.design.controller}
     if result.kind == "gimc":
         systems["Q"] = result.Q
+        factors = left_coprime(result.problem.plant)
+        if factors.L.any():  # the residual of an unstable G_N
+            systems.update(M=factors.M, N=factors.N)
     if discrete is not None:
         systems[f"{discrete.name}_discrete"] = discrete.system
     written = [save_controller(sys, out / f"{name}{suffix}")

@@ -175,3 +175,16 @@ def test_cli_designs_the_unstable_problem(capsys):
     assert main(["design", str(PROBLEM), "--method", "riccati"]) == 0
     out = capsys.readouterr().out
     assert "unstable_nmp_gimc" in out and "verified" in out
+
+
+def test_export_writes_the_residual_factors(designs, tmp_path):
+    """An unstable G_N's controller files include M̃ and Ñ (f = M y − N u): reloaded,
+    M^{-1} N is the plant."""
+    files = lg.export_design(designs["riccati"], tmp_path)
+    names = {f.name for f in files}
+    assert {"M.json", "N.json", "Q.json", "manifest.json"} <= names
+    M, N = (lg.load_controller(tmp_path / f"{k}.json") for k in ("M", "N"))
+    G = ct.ss(designs["riccati"].problem.plant)
+    np.testing.assert_allclose(_resp(N) / _resp(M), _resp(G), rtol=1e-9)
+    manifest = json.loads((tmp_path / "manifest.json").read_text(encoding="utf-8"))
+    assert "f = M y − N u" in manifest["convention"] and "M" in manifest["systems"]
