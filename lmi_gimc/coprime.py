@@ -1,16 +1,17 @@
 """Left coprime factors of the internal model: the residual of GIMC for any plant.
 
 GIMC measures the residual ``f = M̃ y − Ñ u`` of a left coprime factorisation
-``G_N = M̃^{-1} Ñ`` (Zhou & Ren 2001). It is realised as an observer of ``G_N``::
+``G_N = M̃^{-1} Ñ`` (Zhou & Ren 2001). It is realised with an observer of ``G_N``::
 
-    x̂' = A x̂ + B u − L f,     f = y − C x̂ − D u
+    x̂' = A x̂ + B u − L r,     r = y − C x̂ − D u,     f = H r
 
-so that ``M̃ = (A + L C, L, C, I)`` and ``Ñ = (A + L C, B + L D, C, D)`` (from the
-estimation error ``e = x − x̂``: ``e' = (A + L C) e + L d`` and ``f = C e + d`` for an output
-disturbance ``d``). For a stable ``G_N`` the gain is ``L = 0``: ``M̃ = I``, ``Ñ = G_N`` and
-the internal model runs open loop (the paper's GIMC). For an unstable ``G_N`` it is the
-gain of the normalised left coprime factorisation (``M̃ M̃~ + Ñ Ñ~ = I``), from the filter
-Riccati equation; ``A + L C`` is then stable, and so are ``M̃`` and ``Ñ``.
+so that ``M̃ = (A + L C, L, H C, H)`` and ``Ñ = (A + L C, B + L D, H C, H D)`` (from the
+estimation error ``e = x − x̂``: ``e' = (A + L C) e + L d`` and ``r = C e + d`` for an output
+disturbance ``d``). For a stable ``G_N``, ``L = 0`` and ``H = I``: ``M̃ = I``, ``Ñ = G_N``
+and the internal model runs open loop (the paper's GIMC). For an unstable ``G_N``, ``L``
+and ``H`` are those of the normalised left coprime factorisation
+(``M̃ M̃~ + Ñ Ñ~ = I``), from the filter Riccati equation; ``A + L C`` is then stable, and
+so are ``M̃`` and ``Ñ``.
 """
 
 from __future__ import annotations
@@ -22,34 +23,60 @@ import numpy as np
 import scipy.linalg as sla
 
 from .errors import SystemError_
-from .systems import as_statespace, is_continuous, is_stable, ss_matrices, statespace
+from .systems import (
+    as_statespace,
+    is_continuous,
+    is_stable,
+    ss_matrices,
+    stability_margin,
+    statespace,
+)
 
-__all__ = ["residual_gain", "left_coprime", "CoprimeFactors"]
+__all__ = ["left_coprime", "CoprimeFactors"]
 
 
 class CoprimeFactors(NamedTuple):
-    """``G_N = M̃^{-1} Ñ`` with stable ``M̃`` (ny×ny) and ``Ñ`` (ny×nu); ``L`` the observer
-    gain that realises the residual ``f = M̃ y − Ñ u``."""
+    """``G_N = M̃^{-1} Ñ`` with stable ``M̃`` (ny×ny) and ``Ñ`` (ny×nu); the observer gain
+    ``L`` and output scaling ``H`` that realise the residual ``f = M̃ y − Ñ u``."""
 
     M: ct.StateSpace
     N: ct.StateSpace
     L: np.ndarray
+    H: np.ndarray
 
 
-def _filter_gain(A, B, C, D, continuous: bool) -> np.ndarray:
-    """The normalised-coprime observer gain (filter Riccati equation with ``R = I + D Dᵀ``)."""
+def _inverse_sqrt(S: np.ndarray) -> np.ndarray:
+    w, V = np.linalg.eigh(0.5 * (S + S.T))
+    return (V / np.sqrt(w)) @ V.T
+
+
+def _observer(A, B, C, D, continuous: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``(L, H)`` of the normalised factorisation: the filter Riccati equation with
+    ``R = I + D Dᵀ``, and ``H = R^{-1/2}`` (continuous) or ``(R + C Z Cᵀ)^{-1/2}``."""
     R = np.eye(C.shape[0]) + D @ D.T
     S = B @ D.T
     if continuous:
         Z = sla.solve_continuous_are(A.T, C.T, B @ B.T, R, s=S)
-        return -np.linalg.solve(R, (Z @ C.T + S).T).T
+        return -np.linalg.solve(R, (Z @ C.T + S).T).T, _inverse_sqrt(R)
     Z = sla.solve_discrete_are(A.T, C.T, B @ B.T, R, s=S)
-    return -np.linalg.solve(R + C @ Z @ C.T, (A @ Z @ C.T + S).T).T
+    V = R + C @ Z @ C.T
+    return -np.linalg.solve(V, (A @ Z @ C.T + S).T).T, _inverse_sqrt(V)
 
 
-def residual_gain(G_N) -> np.ndarray:
-    """The observer gain ``L`` of the GIMC residual: zero for a stable ``G_N``, else the
-    normalised left coprime factorisation's (``A + L C`` stable).
+def _check_stable(G, A, L, C) -> None:
+    """Refuse an observer whose ``A + L C`` is not stable with a margin (a mode on the
+    boundary the input does not reach keeps its eigenvalue there)."""
+    sys = statespace(A + L @ C, L, C, np.eye(C.shape[0]), G.dt)
+    floor = 1e-9 * max(1.0, float(np.linalg.norm(A, 2))) if is_continuous(G) else 1e-9
+    if not stability_margin(sys) > floor:
+        raise SystemError_("G_N is unstable and its residual observer A + L C is not "
+                           "stable: an unstable mode the output does not see, or a mode on "
+                           "the stability boundary the input does not reach")
+
+
+def left_coprime(G_N) -> CoprimeFactors:
+    """The normalised left coprime factors ``M̃, Ñ`` of the GIMC residual (module
+    docstring); ``M̃ = I``, ``Ñ = G_N``, ``L = 0`` for a stable ``G_N``.
 
     Raises :class:`SystemError_` when ``G_N`` has an unstable mode its output does not see
     or one on the stability boundary that its input does not reach (no stabilising
@@ -57,29 +84,17 @@ def residual_gain(G_N) -> np.ndarray:
     """
     G = as_statespace(G_N, name="G_N")
     A, B, C, D = ss_matrices(G)
+    ny = C.shape[0]
     if is_stable(G):
-        return np.zeros((A.shape[0], C.shape[0]))
+        I = statespace(np.zeros((0, 0)), np.zeros((0, ny)), np.zeros((ny, 0)), np.eye(ny), G.dt)
+        return CoprimeFactors(I, G, np.zeros((A.shape[0], ny)), np.eye(ny))
     try:
-        L = _filter_gain(A, B, C, D, is_continuous(G))
+        L, H = _observer(A, B, C, D, is_continuous(G))
     except (np.linalg.LinAlgError, ValueError) as err:
         raise SystemError_(f"G_N is unstable and has no stable left coprime factorisation "
                            f"(an unstable mode the output does not see, or a mode on the "
                            f"stability boundary the input does not reach): {err}") from err
-    if not is_stable(statespace(A + L @ C, L, C, np.eye(C.shape[0]), G.dt)):
-        raise SystemError_("G_N is unstable and its residual observer A + L C is not "
-                           "stable: an unstable mode the output does not see")
-    return L
-
-
-def left_coprime(G_N) -> CoprimeFactors:
-    """The factors ``M̃, Ñ`` of the GIMC residual and the gain ``L`` (:func:`residual_gain`)."""
-    G = as_statespace(G_N, name="G_N")
-    A, B, C, D = ss_matrices(G)
-    L = residual_gain(G)
-    ny = C.shape[0]
-    if not L.any():
-        I = statespace(np.zeros((0, 0)), np.zeros((0, ny)), np.zeros((ny, 0)), np.eye(ny), G.dt)
-        return CoprimeFactors(I, G, L)
-    M = statespace(A + L @ C, L, C, np.eye(ny), G.dt)
-    N = statespace(A + L @ C, B + L @ D, C, D, G.dt)
-    return CoprimeFactors(M, N, L)
+    _check_stable(G, A, L, C)
+    M = statespace(A + L @ C, L, H @ C, H, G.dt)
+    N = statespace(A + L @ C, B + L @ D, H @ C, H @ D, G.dt)
+    return CoprimeFactors(M, N, L, H)

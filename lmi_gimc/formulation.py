@@ -185,6 +185,7 @@ def gimc_plant(G_N, K0=None, W1=None, W2=None, W3=None, *, form: str = "open") -
 
         z1 = W1 S d,   z2 = W2 K S d,   z3 = W3 T d,
         S = S0 (1 − G_N Q),  K S = S0 (K0 + Q),  T = S0 G_N (K0 + Q),
+        (for an unstable G_N with ``Q M̃`` in place of ``Q``),
 
     i.e. the mixed-sensitivity problem of the whole loop restricted to GIMC controllers.
     Its W3 term is the exact robust-stability map for multiplicative uncertainty.
@@ -212,7 +213,7 @@ def gimc_plant(G_N, K0=None, W1=None, W2=None, W3=None, *, form: str = "open") -
     if form == "closed" and unstable:
         if not is_stable(statespace(A, B, Cc, Dc, dt)):
             raise SystemError_("K0 does not stabilise G_N (the closed-form loop is unstable)")
-        A, B, Cc = _measure_residual((A, B, Cc), factors, nu)
+        A, B, Cc, Dc = _measure_residual((A, B, Cc, Dc), factors, nu)
     return _weighted_plant((A, B, Cc, Dc), W1s, W2s, W3s, ny, nu, dt)
 
 
@@ -262,15 +263,17 @@ def _nominal_loop(Gs, Ks):
 
 def _measure_residual(core, factors, nu: int):
     """The core loop with the measurement ``f = M̃ d`` (the observer error states
-    ``e' = (A + L C) e + L d``, ``f = C e + d``) in place of ``f = d``."""
-    A, B, Cc = core
-    Am, Bm, Cm, _ = ss_matrices(factors.M)
+    ``e' = (A + L C) e + L d``, ``f = H (C e + d)``) in place of ``f = d``."""
+    A, B, Cc, Dc = core
+    Am, Bm, Cm, Dm = ss_matrices(factors.M)
     n, ne, ny = A.shape[0], Am.shape[0], Cm.shape[0]
     A = np.block([[A, np.zeros((n, ne))], [np.zeros((ne, n)), Am]])
     B = np.vstack([B, np.hstack([Bm, np.zeros((ne, nu))])])
     Ce = np.zeros((Cc.shape[0], ne))
     Ce[-ny:] = Cm
-    return A, B, np.hstack([Cc, Ce])
+    Dc = Dc.copy()
+    Dc[-ny:, :ny] = Dm
+    return A, B, np.hstack([Cc, Ce]), Dc
 
 
 def q_from_controller(K) -> ct.StateSpace:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from .coprime import residual_gain
+from .coprime import left_coprime
 from .errors import SystemError_
 from .norms import hinf_norm
 from .serialize import json_number
@@ -61,7 +61,7 @@ def gimc_closed_loop(G, G_N, K0, Q=None) -> ct.StateSpace:
     disturbance: ``y = G (u + d_u) + d``), outputs
     ``[y (ny); u (nu); f (ny)]`` (plant output, control, residual). ``Q=None`` gives the
     plain loop with K0 alone. The realisation keeps the states of G, K0, the internal model
-    G_N (an observer for an unstable G_N, :func:`lmi_gimc.coprime.residual_gain`) and Q, so
+    G_N (an observer for an unstable G_N, :func:`lmi_gimc.coprime.left_coprime`) and Q, so
     its eigenvalues decide *internal* stability of the implementation.
     """
     Gs, Ns, Ks = (as_statespace(X, name=nm) for X, nm in ((G, "G"), (G_N, "G_N"), (K0, "K0")))
@@ -70,17 +70,11 @@ def gimc_closed_loop(G, G_N, K0, Q=None) -> ct.StateSpace:
         raise SystemError_(f"G is {Gs.noutputs}x{Gs.ninputs}; G_N is {ny}x{nu}")
     if Ks.ninputs != ny or Ks.noutputs != nu:
         raise SystemError_(f"K0 is {Ks.noutputs}x{Ks.ninputs}; expected {nu}x{ny}")
-    if Q is None:
-        Qs = statespace(np.zeros((0, 0)), np.zeros((0, ny)), np.zeros((nu, 0)),
-                        np.zeros((nu, ny)))
-    else:
-        Qs = as_statespace(Q, name="Q")
-        if Qs.ninputs != ny or Qs.noutputs != nu:
-            raise SystemError_(f"Q is {Qs.noutputs}x{Qs.ninputs}; expected {nu}x{ny}")
+    factors = left_coprime(Ns)
     Ag, Bg, Cg, Dg = ss_matrices(Gs)
     Ak, Bk, Ck, Dk = ss_matrices(Ks)
     Am, Bm, Cm, Dm = ss_matrices(Ns)
-    Aq, Bq, Cq, Dq = ss_matrices(Qs)
+    Aq, Bq, Cq, Dq = _q_on_raw_residual(Q, ny, nu, factors.H)
     ng, nk, nm, nq = Ag.shape[0], Ak.shape[0], Am.shape[0], Aq.shape[0]
     n = ng + nk + nm + nq
     ig, ik, im, iq = (slice(0, ng), slice(ng, ng + nk), slice(ng + nk, ng + nk + nm),
@@ -109,7 +103,7 @@ def gimc_closed_loop(G, G_N, K0, Q=None) -> ct.StateSpace:
     Mi = np.linalg.inv(M)
     Ux, Uw = (Mi @ Sx)[:nu], (Mi @ Sw)[:nu]
     Yx, Yw = (Mi @ Sx)[nu:], (Mi @ Sw)[nu:]
-    # residual f = y − Cm xm − Dm u
+    # raw residual r = y − Cm xm − Dm u
     Fx = Yx - Dm @ Ux
     Fx[:, im] -= Cm
     Fw = Yw - Dm @ Uw
@@ -124,16 +118,28 @@ def gimc_closed_loop(G, G_N, K0, Q=None) -> ct.StateSpace:
     A[ik] = -Bk @ Yx
     A[ik, ik] += Ak
     B[ik] = Bk @ (Rw - Yw)
-    L = residual_gain(Ns)  # the internal model observes G_N through f (0 if G_N stable)
+    L = factors.L  # the internal model observes G_N through r (0 if G_N stable)
     A[im] = Bm @ Ux - L @ Fx
     A[im, im] += Am
     B[im] = Bm @ Uw - L @ Fw
     A[iq] = Bq @ Fx
     A[iq, iq] += Aq
     B[iq] = Bq @ Fw
-    C = np.vstack([Yx, Ux, Fx])
-    D = np.vstack([Yw, Uw, Fw])
+    C = np.vstack([Yx, Ux, factors.H @ Fx])
+    D = np.vstack([Yw, Uw, factors.H @ Fw])
     return statespace(A, B, C, D, Ns.dt)
+
+
+def _q_on_raw_residual(Q, ny: int, nu: int, H: np.ndarray):
+    """The matrices of ``Q`` fed by the raw residual ``r`` (``f = H r``, see
+    :mod:`lmi_gimc.coprime`); a zero static Q for ``None``."""
+    if Q is None:
+        return np.zeros((0, 0)), np.zeros((0, ny)), np.zeros((nu, 0)), np.zeros((nu, ny))
+    Qs = as_statespace(Q, name="Q")
+    if Qs.ninputs != ny or Qs.noutputs != nu:
+        raise SystemError_(f"Q is {Qs.noutputs}x{Qs.ninputs}; expected {nu}x{ny}")
+    Aq, Bq, Cq, Dq = ss_matrices(Qs)
+    return Aq, Bq @ H, Cq, Dq @ H
 
 
 @dataclass(frozen=True)
@@ -169,7 +175,7 @@ class GimcLoop:
         return is_stable(self.closed_loop(G))
 
     def complementary_sensitivity(self) -> ct.StateSpace:
-        """Nominal ``T = S0 G_N (K0 + Q)``: the map seen by a multiplicative uncertainty.
+        """Nominal ``T = S0 G_N (K0 + Q M̃)``: the map seen by a multiplicative uncertainty.
 
         Realised as the map from an input-multiplicative perturbation signal
         (``y += G_N w``) to ``−u``; equal to the output form for SISO loops.
@@ -215,7 +221,7 @@ def robust_stability(loop: GimcLoop, weight=None, bound: float = 1.0) -> RobustS
 
     The uncertainty is ``W_Δ = bound · weight`` (``weight`` a transfer function, ``1``
     when omitted; ``bound`` on ``‖Δ‖∞``), as in :mod:`lmi_gimc.gimc_robust`. The
-    condition is ``‖W_Δ T‖∞ ≤ 1`` with ``T = S0 G_N (K0 + Q)`` — sufficient, and
+    condition is ``‖W_Δ T‖∞ ≤ 1`` with ``T = S0 G_N (K0 + Q M̃)`` — sufficient, and
     necessary for unstructured Δ. (The paper's eq. (9) writes ``K0 − Q``: a sign typo, see
     :mod:`lmi_gimc.formulation`.)
     """

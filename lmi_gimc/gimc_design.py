@@ -198,10 +198,12 @@ def _disturbance_envelope(r: _SpecReader, key: str, value) -> StepEnvelope:
     G = as_statespace(r.problem.plant)
     one = ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.eye(1))
     S0 = ct.feedback(one, as_statespace(r.problem.K0) * G)
-    # y = S0 (1 − G_N Q M̃) d = S0 (1 + G_N Qy M̃) d  with Qy = −Q (S0 G_N is stable)
+    # y = S0 (1 − G_N Q M̃) d = S0 (1 + G_N Qy M̃) d  with Qy = −Q; S0 G_N realised as
+    # the closed loop (stable, also for an unstable G_N)
+    S0G = ct.feedback(G, as_statespace(r.problem.K0))
     return StepEnvelope(t=t, lower=np.where(t >= ts, -band, -under),
                         upper=np.where(t >= ts, band, math.inf),
-                        channel=Channel(T0=S0, T1=S0 * G, T2=left_coprime(G).M), name=key)
+                        channel=Channel(T0=S0, T1=S0G, T2=left_coprime(G).M), name=key)
 
 
 _SPEC_READERS: Mapping[str, Callable[[_SpecReader, str, Any], Any]] = {
@@ -220,7 +222,8 @@ def youla_specs_from_problem(problem: Problem) -> list:
     """Convex specifications for the Youla method from the ``[design.youla]`` table.
 
     ``integral_action = true``
-        ``Q(0) = G_N(0)⁻¹``: the inner IMC loop alone rejects constant disturbances.
+        ``Q(0) = Ñ(0)⁻¹`` (``Ñ = G_N`` for a stable plant, :mod:`lmi_gimc.coprime`): the
+        inner IMC loop alone rejects constant disturbances.
     ``dc_gain = q0``
         ``Q(0) = q0`` (SISO).
     ``high_frequency_gain = {bound = b, omega_min = w}``
@@ -230,7 +233,7 @@ def youla_specs_from_problem(problem: Problem) -> list:
     ``disturbance_envelope = {settling_time = ts, band = e, undershoot = m, horizon = T,
     n_points = N}``
         The nominal GIMC output after a unit output-disturbance step,
-        ``S0 (1 − G_N Q)``: ``|y(t)| ≤ e`` for ``t ≥ ts`` and ``y(t) ≥ −m`` throughout.
+        ``S0 (1 − G_N Q M̃)``: ``|y(t)| ≤ e`` for ``t ≥ ts`` and ``y(t) ≥ −m`` throughout.
 
     Raises :class:`ProblemError` naming ``design.youla.<key>`` for unknown keys or bad values.
     """
@@ -390,11 +393,21 @@ def pole_list(sys) -> list[list[float]]:
 
 
 def _similar(M: np.ndarray, S: np.ndarray) -> np.ndarray:
-    """``M^{-1} S M`` per frequency; NaN where ``M`` is singular (a pole of G_N there)."""
+    """``M^{-1} S M`` per frequency; NaN where ``M`` is singular (a pole of G_N there:
+    the normalised M̃ has ``σ(M̃) ≤ 1``, so the test is absolute)."""
     out = np.full_like(S, np.nan)
     for k in range(S.shape[0]):
-        if np.linalg.cond(M[k]) < 1e12:
+        if np.linalg.svd(M[k], compute_uv=False)[-1] > 1e-9:
             out[k] = np.linalg.solve(M[k], S[k] @ M[k])
+    return out
+
+
+def _sigma_max(S: np.ndarray) -> np.ndarray:
+    """Largest singular value per frequency; NaN where ``S`` has a NaN."""
+    out = np.full(S.shape[0], np.nan)
+    ok = np.all(np.isfinite(S), axis=(1, 2))
+    if ok.any():
+        out[ok] = np.linalg.svd(S[ok], compute_uv=False)[:, 0]
     return out
 
 
@@ -441,7 +454,7 @@ class GimcDesign:
     @cached_property
     def control_gain(self) -> dict[str, float]:
         """Exact ``‖T_ud‖∞`` at the nominal plant, PI and GIMC: the gain from an output
-        disturbance to the plant input (``T_ud = −S0 (K0 + Q)``)."""
+        disturbance to the plant input (``T_ud = −S0 (K0 + Q M̃)``)."""
         return {"PI": float(hinf_norm(self.pi_loop.maps()["ud"])),
                 "GIMC": float(hinf_norm(self.loop.maps()["ud"]))}
 
@@ -474,13 +487,12 @@ class GimcDesign:
         # I − G_N Q M̃ = M̃^{-1} (I − Ñ Q) M̃ from the responses of the factors (finite at
         # poles of G_N on the axis for SISO); the solves scale with the cube of each
         # factor's order rather than of their sum
-        M, N, _ = left_coprime(self.loop.G_N)
+        M, N = left_coprime(self.loop.G_N)[:2]
         G = frequency_response(N, w)
         S = np.eye(G.shape[1])[None] - G @ frequency_response(self.Q, w)
         if M.nstates and S.shape[1] > 1:
             S = _similar(frequency_response(M, w), S)
-        s = np.abs(S[:, 0, 0]) if S.shape[1:] == (1, 1) else \
-            np.linalg.svd(S, compute_uv=False)[:, 0]
+        s = np.abs(S[:, 0, 0]) if S.shape[1:] == (1, 1) else _sigma_max(S)
         with np.errstate(divide="ignore"):
             return -20 * np.log10(s)
 

@@ -3,12 +3,14 @@ control-gain and pole constraints.
 
 The Q-design plant of :func:`lmi_gimc.gimc_plant` is stacked with the rows of the
 closed-form plant that carry the constrained maps, all driven by the same ``[d; v]`` and
-measuring the same residual ``f = d`` (``P22 = 0``, so every map is affine in Q and the
+measuring the same residual ``f = d`` (``f = M̃ d`` for an unstable G_N: closed form only;
+``P22 = 0``, so every map is affine in Q and the
 closed-loop poles are the plant's and Q's):
 
-* ``z_T = W_Δ T d``, ``T = S0 G_N (K0 + Q)``: ``‖W_Δ T‖∞ ≤ 1`` is the small-gain
+* ``z_T = W_Δ T d``, ``T = S0 G_N (K0 + Q M̃)`` (``M̃ = I`` for a stable G_N,
+  :mod:`lmi_gimc.coprime`): ``‖W_Δ T‖∞ ≤ 1`` is the small-gain
   condition for the problem's multiplicative uncertainty (``W_Δ = bound · weight``);
-* ``z_u = T_ud d``, ``T_ud = −S0 (K0 + Q)``: ``‖T_ud‖∞ ≤ control_bound``, the gain from
+* ``z_u = T_ud d``, ``T_ud = −S0 (K0 + Q M̃)``: ``‖T_ud‖∞ ≤ control_bound``, the gain from
   an output disturbance to the plant input at the nominal plant;
 * Q's poles in ``|s| ≤ pole_radius``.
 
@@ -173,20 +175,19 @@ def _constraints(spec: RobustSpec, rows: dict) -> list:
 def default_laguerre(problem: Problem, spec: RobustSpec) -> Laguerre:
     """The Laguerre basis of the Youla route: the problem's ``[design.laguerre]``
     (``pole``, ``order``), else the plant's time scale — the geometric mean of the
-    magnitudes of G_N's nonzero poles (1 rad/s without any) — and
-    :data:`DEFAULT_LAGUERRE_ORDER` functions; the pole is capped at half the pole radius.
+    magnitudes of G_N's nonzero poles (1 rad/s without any), capped at half the pole
+    radius — and :data:`DEFAULT_LAGUERRE_ORDER` functions. A given pole outside the pole
+    radius is refused by the design (the basis poles are Q's).
     """
     table = problem.design.get("laguerre")
     if table is not None:
-        pole, order = float(table["pole"]), int(table["order"])
-    else:
-        mags = np.abs(poles(as_statespace(problem.plant)))
-        mags = mags[mags > 0]
-        pole = float(np.exp(np.mean(np.log(mags)))) if mags.size else 1.0
-        order = DEFAULT_LAGUERRE_ORDER
+        return Laguerre(float(table["pole"]), int(table["order"]))
+    mags = np.abs(poles(as_statespace(problem.plant)))
+    mags = mags[mags > 0]
+    pole = float(np.exp(np.mean(np.log(mags)))) if mags.size else 1.0
     if spec.pole_radius is not None:
         pole = min(pole, spec.pole_radius / 2)
-    return Laguerre(pole, order)
+    return Laguerre(pole, DEFAULT_LAGUERRE_ORDER)
 
 
 def design_robust(problem: Problem, method: str, form: str, spec: RobustSpec,

@@ -229,7 +229,7 @@ def paper_comparison(result) -> list[tuple[str, str, str, str]]:
         imp = s["rejection_improvement_db"]
         rows.append(("disturbance rejection by Q", f"≈ {paper['disturbance_rejection_db']} dB",
                      ", ".join(f"{_fmt(v, '.1f')} dB @ {float(k):g} rad/s" for k, v in imp.items()),
-                     "−20 log10 |1 − G_N Q(jω)| at the nominal plant"))
+                     "−20 log10 |1 − Ñ Q(jω)| at the nominal plant (Ñ = G_N if stable)"))
     rows.append(("tracking response", "same as PI", f"max |ΔT_yr| = {s['tracking_deviation']:.1e}",
                  "Q does not enter T_yr at the nominal plant"))
     return rows
@@ -428,7 +428,8 @@ def _md_gimc_analysis(gd: GimcDesign, figs: ReportFigures) -> list[str]:
           f"Multiplicative uncertainty G = G_N(1 + Δ), ‖Δ‖∞ < {bound:g}"
           + (" weighted" if unc is not None and unc.weight is not None else "")
           + ". Small-gain condition ‖W_Δ T‖∞ ≤ 1 with T = S0·G_N·(K0 + Q) (the paper's eq. 9 "
-          "prints K0 − Q, a sign typo against its eqs. 6–7).", "",
+          "prints K0 − Q, a sign typo against its eqs. 6–7; for an unstable G_N, "
+          "T = S0·G_N·(K0 + Q·M̃) with the coprime factor M̃).", "",
           "| loop | ‖W_Δ T‖∞ | peak at [rad/s] | margin 1/‖W_Δ T‖∞ | condition |",
           "|---|---|---|---|---|"]
     for k in ("PI", "GIMC"):

@@ -226,6 +226,10 @@ def sample_perturbed_plants(G_N, n: int, bound: float = 1.0, *, seed: int = 0,
     num = np.atleast_1d(np.squeeze(Gt.num[0][0]))
     den = np.atleast_1d(np.squeeze(Gt.den[0][0]))
     roots = np.roots(den)
+    if not np.any(roots.real < 0):  # no stable pole to move
+        kinds = tuple(k for k in kinds if k != "poles")
+        if not kinds:
+            raise OptionError("kinds: 'poles' moves the stable poles of G_N, and it has none")
     rng = np.random.default_rng(seed)
     out: list[PerturbedPlant] = []
     attempts = 0

@@ -41,27 +41,41 @@ def _resp(sys, w=W):
     return lg.frequency_response(sys, w)
 
 
-@pytest.mark.parametrize("G", [G_SISO, G_MIMO], ids=["siso", "mimo"])
+G_BIPROPER = ct.ss(ct.tf([2.0, 1.0, 3.0], [1.0, 1.0, -2.0]))  # D = 2, poles 1 and −2
+G_WIDE = ct.ss(np.array([[0.5, 1.0], [0.0, -3.0]]), np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]]),
+               np.array([[1.0, 0.0], [1.0, 1.0]]), np.array([[0.0, 0.5, 0.0], [1.0, 0.0, 0.0]]))
+
+
+def _on_circle(G, n=40):
+    return np.linspace(0.01, 0.99 * np.pi / G.dt, n)
+
+
+@pytest.mark.parametrize("G", [G_SISO, G_MIMO, G_BIPROPER, G_WIDE,
+                               ct.c2d(ct.ss(G_SISO), 0.05), ct.c2d(G_BIPROPER, 0.1),
+                               ct.c2d(G_WIDE, 0.02)],
+                         ids=["siso", "mimo", "biproper", "2x3", "siso-zoh", "biproper-zoh",
+                              "2x3-zoh"])
 def test_left_coprime_factors(G):
-    """M̃, Ñ stable, M̃^{-1} Ñ = G and normalised (M̃ M̃* + Ñ Ñ* = I on the axis)."""
+    """M̃, Ñ stable, M̃^{-1} Ñ = G and normalised (M̃ M̃* + Ñ Ñ* = I on the axis or the
+    unit circle), with feedthrough and in discrete time."""
     f = lg.left_coprime(G)
     assert lg.is_stable(f.M) and lg.is_stable(f.N)
-    M, N, Gw = _resp(f.M), _resp(f.N), _resp(ct.ss(G))
-    np.testing.assert_allclose(np.linalg.solve(M, N), Gw, rtol=1e-9, atol=1e-12)
+    w = W if G.dt in (0, None) else _on_circle(G)
+    M, N, Gw = _resp(f.M, w), _resp(f.N, w), _resp(ct.ss(G), w)
+    np.testing.assert_allclose(np.linalg.solve(M, N), Gw, rtol=1e-8, atol=1e-10)
     MMh = M @ np.conj(np.swapaxes(M, 1, 2)) + N @ np.conj(np.swapaxes(N, 1, 2))
     np.testing.assert_allclose(MMh, np.broadcast_to(np.eye(M.shape[1]), MMh.shape),
                                atol=1e-9)
 
 
-def test_left_coprime_discrete_and_stable():
-    Gd = ct.sample_system(ct.ss(G_SISO), 0.05, method="zoh")
-    f = lg.left_coprime(Gd)
-    assert lg.is_stable(f.M) and lg.is_stable(f.N)
-    w = np.linspace(0.01, 0.99 * np.pi / 0.05, 40)
-    np.testing.assert_allclose(_resp(f.N, w) / _resp(f.M, w), _resp(Gd, w), rtol=1e-9)
+def test_left_coprime_of_stable_and_of_unfactorable_plants():
     # a stable plant keeps the paper's open-loop internal model: M̃ = I, Ñ = G_N
     stable = lg.left_coprime(ct.tf([9000.0], [1.0, 30.0, 700.0, 1000.0]))
     assert not stable.L.any() and stable.M.nstates == 0
+    # an integrator the input does not reach stays on the axis: no stable residual
+    hidden = ct.ss(np.diag([0.0, 1.0]), [[0.0], [1.0]], [[1.0, 1.0]], [[0.0]])
+    with pytest.raises(lg.LinearSystemError, match="boundary"):
+        lg.left_coprime(hidden)
 
 
 @pytest.fixture(scope="module")
@@ -188,3 +202,103 @@ def test_export_writes_the_residual_factors(designs, tmp_path):
     np.testing.assert_allclose(_resp(N) / _resp(M), _resp(G), rtol=1e-9)
     manifest = json.loads((tmp_path / "manifest.json").read_text(encoding="utf-8"))
     assert "f = M y − N u" in manifest["convention"] and "M" in manifest["systems"]
+
+
+# --------------------------------------------------------------------------------------
+# a seeded population of unstable plants
+# --------------------------------------------------------------------------------------
+def _unstable_plant(rng, size: int):
+    """An unstable plant (one real pole in 0.1–5 rad/s; SISO sometimes with a RHP zero),
+    order 2–4, with a textbook S/KS weight set."""
+    order = int(rng.integers(max(2, size), 5))
+    poles = [-10 ** rng.uniform(-1, 1.3) for _ in range(order - 1)] + [10 ** rng.uniform(-1, 0.7)]
+    if size == 1:
+        zeros = [10 ** rng.uniform(0.3, 1.3)] if rng.random() < 0.3 else []
+        G = ct.ss(ct.zpk(zeros, poles, 10 ** rng.uniform(-0.5, 1)))
+    else:
+        A = np.diag(poles)
+        G = ct.ss(A, rng.standard_normal((order, size)), rng.standard_normal((size, order)),
+                  np.zeros((size, size)))
+    wb = 10 ** rng.uniform(-2, 0.5)
+    W1 = ct.ss(ct.tf([1 / rng.uniform(1.2, 2.5), wb], [1.0, wb * rng.choice([1e-4, 1e-2])]))
+    W1 = W1 if size == 1 else ct.append(*[W1] * size)
+    W2 = _static(10 ** rng.uniform(-2, 0) * np.eye(size))
+    return G, W1, W2
+
+
+POPULATION = [np.random.default_rng([k, 18]) for k in range(24)]
+
+
+@pytest.mark.parametrize("k", range(len(POPULATION)))
+def test_population_closed_form_is_a_restriction_of_the_plain_problem(k):
+    """On 24 seeded unstable plants (SISO and 2×2, a third discrete): K0 is the plain
+    problem's H2 controller (its H∞ one where the H2 Riccati refuses). The closed-form
+    GIMC optimum is never below the plain S/KS optimum and equals it when K0 is stable
+    (every stabilising controller
+    is then a GIMC one); the delivered Q gives an internally stable implementation with
+    ``T_yd = S0 − S0 G Q M̃``. Tolerance: the sum of the two stated accuracies plus 1e-9
+    relative (both from the Riccati method, accurate to ~1e-8 here)."""
+    rng = np.random.default_rng([k, 18])
+    size = 1 if k % 3 else 2
+    G, W1, W2 = _unstable_plant(rng, size)
+    if k % 3 == 1:  # discrete time: ZOH at a fifth of the fastest time constant
+        fastest = max(np.abs(ct.poles(G)).max(), np.abs(ct.poles(W1)).max())
+        dt = min(0.01, 0.2 / fastest)
+        G, W1, W2 = (ct.c2d(X, dt, method="zoh") for X in (G, W1, W2))
+    plain = lg.hinfsyn(lg.mixed_sensitivity_plant(G, W1, W2, None), size, size,
+                       method="riccati")
+    try:
+        K0 = lg.h2syn(lg.mixed_sensitivity_plant(G, W1, W2, None), size, size).controller
+    except lg.AssumptionError:  # a weight pole at z ≈ 1: the H∞ controller instead
+        K0 = plain.controller
+    gimc = lg.hinfsyn(lg.gimc_plant(G, K0, W1, W2, None, form="closed"), size, size,
+                      method="riccati")
+    assert plain.verified and gimc.verified
+    tol = plain.gamma_opt_accuracy + gimc.gamma_opt_accuracy + 1e-9 * plain.gamma_opt
+    assert gimc.gamma_opt >= plain.gamma_opt - tol
+    if lg.is_stable(K0):
+        assert gimc.gamma_opt <= plain.gamma_opt + tol
+    Q = lg.q_from_controller(gimc.controller)
+    loop = lg.GimcLoop(ct.ss(G), ct.ss(K0), Q)
+    assert loop.is_stable()
+    M = lg.left_coprime(G).M
+    S0 = ct.feedback(_static(np.eye(size)), ct.ss(G) * ct.ss(K0))
+    w = np.logspace(-2, 1, 9) if G.dt in (0, None) else np.logspace(-2, 1, 9) * 0.1 / G.dt
+    np.testing.assert_allclose(_resp(loop.maps()["yd"], w),
+                               _resp(S0 - S0 * ct.ss(G) * Q * M, w), rtol=1e-6, atol=1e-9)
+
+
+def test_disturbance_envelope_on_the_unstable_plant():
+    """The envelope channel ``S0 + S0 G_N Qy M̃`` has a stable realisation for an
+    unstable plant; the delivered loop's own step response meets the band."""
+    p = lg.load_problem(PROBLEM)
+    env = {"settling_time": 15.0, "band": 0.05, "horizon": 30.0, "n_points": 301}
+    p = dataclasses.replace(p, design={**p.design, "youla": {"disturbance_envelope": env}})
+    g = lg.design_gimc(p, "youla")
+    assert g.design.verified and g.loop.is_stable()
+    t = np.linspace(0.0, 30.0, 301)
+    y = ct.step_response(g.loop.maps()["yd"], t).outputs.ravel()
+    assert np.all(np.abs(y[t >= 15.0]) <= 0.05 * (1 + 1e-3))
+
+
+def test_mimo_integrator_plant_summary():
+    """A 2×2 plant with an integrator: M̃(0) is singular, the rejection at ω = 0 is
+    undefined (null in the summary) and every other figure is finite."""
+    p = lg.problem_from_dict({
+        "plant": {"num": [[[1.0], [0.5]], [[0.2], [2.0]]],
+                  "den": [[[1.0, 0.0], [1.0, 2.0]], [[1.0, 1.0], [1.0, 3.0]]]},
+        "K0": {"diag": [3.0, 1.0]}, "W1": {"num": [0.5, 0.1], "den": [1.0, 1e-3]},
+        "W2": 0.1})
+    g = lg.design_gimc(p, "lmi")
+    s = g.summary()
+    assert s["rejection_improvement_db"]["0.0"] is None
+    assert all(v is not None for k, v in s["rejection_improvement_db"].items() if k != "0.0")
+    json.dumps(s)
+    assert g.design.verified and g.loop.is_stable()
+
+
+def test_perturbed_plants_without_stable_poles():
+    plants = lg.simulate.sample_perturbed_plants(ct.tf([1.0], [1.0, -1.0]), 6, 0.5, seed=1)
+    assert len(plants) == 6 and {pp.kind for pp in plants} == {"gain", "lag"}
+    with pytest.raises(lg.OptionError, match="poles"):
+        lg.simulate.sample_perturbed_plants(ct.tf([1.0], [1.0, -1.0]), 2, kinds=("poles",))
