@@ -407,3 +407,57 @@ def test_seed_gimc_pole_disk():
     assert disk.optimum >= free.optimum - free.optimum_accuracy - disk.optimum_accuracy
     K = disk.design.controller
     assert np.allclose(sla.eigvals(np.asarray(K.A)), q_poles)
+
+
+# --------------------------------------------------------------------------------------
+# H2 channels on the Youla (KYP) route
+# --------------------------------------------------------------------------------------
+def _h2_gimc_plant():
+    """A GIMC Q-design plant whose objective has no feedthrough (strictly proper W1), so
+    its H2 norm is finite: ``[W1 (1 − G_N Q); 0.1 Q]`` with the seed's G_N."""
+    G = ct.tf([9000.0], [1.0, 30.0, 700.0, 1000.0])
+    return lg.gimc_plant(G, None, ct.tf([10.0], [1.0, 0.1]), 0.1, None)
+
+
+def test_youla_route_h2_objective_approaches_the_h2_optimum():
+    """H2 over a Laguerre basis is exact over the basis: never below the H2 optimum over
+    all controllers (h2syn, exact Gramian norm), and within 1e-4 of it with 21 functions
+    (measured 1.4e-5; 8e-4 with 13)."""
+    P = _h2_gimc_plant()
+    h2 = lg.h2syn(P, 1, 1)
+    best = lg.h2_norm(lg.lft(P, h2.controller, 1, 1))
+    previous = math.inf
+    for order in (6, 12, 20):
+        d = lg.multiobjective(P, 1, 1, minimize=lg.H2(), method="youla",
+                              basis=lg.Laguerre(10.0, order))
+        assert d.verified and d.stable
+        norm = d.objective.norm
+        assert norm >= best * (1 - 1e-9)
+        assert norm <= previous * (1 + 1e-9)  # nested bases: never worse
+        previous = norm
+        # the 0.1 Q row has feedthrough 0.1 Q(∞): the design makes Q strictly proper
+        assert abs(float(np.asarray(d.controller.D).item())) < 1e-9
+    assert previous <= best * (1 + 1e-4)
+
+
+def test_youla_route_h2_constraint_and_feedthrough():
+    """An H2 bound as a constraint of an H∞ objective is met by the exact norm; an H2
+    channel with feedthrough that no controller removes (W1(∞) ≠ 0 on 1 − G_N Q) is
+    refused by name."""
+    P = _h2_gimc_plant()
+    free = lg.multiobjective(P, 1, 1, minimize=lg.H2(), method="youla",
+                             basis=lg.Laguerre(10.0, 12))
+    bound = 1.05 * free.objective.norm
+    d = lg.multiobjective(P, 1, 1, minimize=lg.Hinf(), constraints=[lg.H2(bound=bound)],
+                          method="youla", basis=lg.Laguerre(10.0, 12))
+    assert d.verified
+    (c,) = d.constraints
+    assert c.norm <= bound * (1 + 1e-6) and c.satisfied
+    unconstrained = lg.multiobjective(P, 1, 1, minimize=lg.Hinf(), method="youla",
+                                      basis=lg.Laguerre(10.0, 12))
+    assert d.objective.norm >= unconstrained.objective.norm * (1 - 1e-6)
+    seed = lg.gimc_plant(ct.tf([9000.0], [1.0, 30.0, 700.0, 1000.0]), None,
+                         ct.tf([0.1111, 6.667, 100.0], [1.0, 2.0, 1.0]), 0.1, None)
+    with pytest.raises(lg.OptionError, match="D11 of the channel is nonzero"):
+        lg.multiobjective(seed, 1, 1, minimize=lg.H2(z=[0]), method="youla",
+                          basis=lg.Laguerre(10.0, 6))

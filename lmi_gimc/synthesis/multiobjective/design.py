@@ -387,7 +387,7 @@ def _youla(st: _Setup, basis, t_start: float) -> MultiobjectiveDesign:
             "realization_error_bounds": list(sol.error_bounds), "stage1": dict(sol.stats),
             "conservative": False, "note": youla_route.NOTE,
             "total_time": time.perf_counter() - t_start}
-    design = Design.from_controller(
+    design = None if Pc is None else Design.from_controller(
         "multiobjective-youla", Pc, st.nmeas, st.ncon, K, gamma_opt=sol.level,
         gamma_opt_accuracy=accuracy, gamma_target=target, info=dict(info), verification=v)
     out = MultiobjectiveDesign("youla", st.P, st.nmeas, st.ncon, K, CL, stable, sol.level,

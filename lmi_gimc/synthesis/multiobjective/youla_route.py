@@ -11,8 +11,10 @@ realised with ``θ`` in its output matrices only: the states of ``P11``, of ``P1
 and one basis chain per output row of ``P12 P21``, driven by that row. The fixed part
 (the input-to-"all pieces" system) is reduced to a minimal realisation (balanced
 truncation, :func:`lmi_gimc.synthesis.youla.minimal_realization`, whose H∞ error bound is
-reported). The bounded-real lemma of each channel, with a Lyapunov matrix of its own, is
-then an LMI in ``(X_c, θ, γ)`` (Hindi, Hassibi & Boyd, "Multiobjective H2/H∞-optimal
+reported). The bounded-real lemma of each H∞ channel, with a Lyapunov matrix of its own,
+is then an LMI in ``(X_c, θ, γ)``; an H2 channel's norm is ``‖C(θ) Wc^{1/2}‖_F`` with the
+Gramian ``Wc`` of its fixed ``(A, B)``, a second-order cone in θ, with ``D(θ) = 0``
+(Hindi, Hassibi & Boyd, "Multiobjective H2/H∞-optimal
 control via finite dimensional Q-parametrization and linear matrix inequalities",
 Proc. ACC 1998). The optimum over the basis is exact (no common Lyapunov matrix); it
 bounds the optimum over all controllers from above only through the restriction of K
@@ -25,6 +27,7 @@ from dataclasses import dataclass
 
 import cvxpy as cp
 import numpy as np
+import scipy.linalg as sla
 
 from ...bases import Basis
 from ...errors import OptionError
@@ -151,6 +154,21 @@ def _bounded_real(r: ChannelRealization, theta, level):
     return [(M + M.T) / 2 << 0, X >> 0]
 
 
+def _h2_bound(r: ChannelRealization, theta, level):
+    """``‖T(θ)‖₂ ≤ level``: the feedthrough vanishes (``D(θ) = 0``, else the norm is
+    infinite) and ``‖C(θ) Wc^{1/2}‖_F ≤ level`` with the controllability Gramian ``Wc`` of
+    the fixed ``(A, B)`` — exact, a second-order cone in θ."""
+    Wc = sla.solve_continuous_lyapunov(r.A, -r.B @ r.B.T)
+    w, V = np.linalg.eigh(0.5 * (Wc + Wc.T))
+    R = V * np.sqrt(np.clip(w, 0.0, None))
+    C = r.C0 @ R + sum(theta[k] * (r.Ck[k] @ R) for k in range(r.Ck.shape[0]))
+    D = r.D0 + sum(theta[k] * r.Dk[k] for k in range(r.Dk.shape[0]))
+    cons = [cp.norm(cp.vec(C, order="F"), 2) <= level]
+    if np.any(r.D0) or np.any(r.Dk):
+        cons.append(D == 0)
+    return cons
+
+
 @dataclass(frozen=True)
 class YoulaSolution:
     """The basis coefficients ``theta (N+1,)``, the objective level and solver figures."""
@@ -164,19 +182,18 @@ class YoulaSolution:
 
 def solve_youla(b: PlantBlocks, chans: list[ChannelBlocks], bounds: list, basis: Basis,
                 solver: str, options: dict) -> YoulaSolution:
-    """Minimise the H∞ level of ``chans[0]`` subject to ``‖T_c‖∞ ≤ bounds[c]`` (c ≥ 1).
+    """Minimise the H∞ or H2 norm of ``chans[0]`` subject to ``‖T_c‖ ≤ bounds[c]``
+    (c ≥ 1; H∞ by the bounded-real LMI, H2 by the Gramian cone of :func:`_h2_bound`).
 
-    Raises OptionError for an H2 channel, InfeasibleError / SolverError from the solver.
+    Raises InfeasibleError / SolverError from the solver.
     """
-    for ch in chans:
-        if isinstance(ch.spec, H2):
-            raise OptionError(f"{ch.spec.label}: method='youla' takes H∞ channels only")
     theta = cp.Variable(basis.n_functions)
     gamma = cp.Variable()
     reals = [channel_realization(b, ch, basis) for ch in chans]
     cons = []
-    for r, level in zip(reals, [gamma] + list(bounds), strict=True):
-        cons += _bounded_real(r, theta, level)
+    for ch, r, level in zip(chans, reals, [gamma] + list(bounds), strict=True):
+        cons += (_h2_bound(r, theta, level) if isinstance(ch.spec, H2)
+                 else _bounded_real(r, theta, level))
     problem = cp.Problem(cp.Minimize(gamma), cons)
     stats = solve_cvxpy(problem, solver, options, "multiobjective (youla)")
     return YoulaSolution(np.asarray(theta.value, dtype=float), float(gamma.value), stats,
