@@ -302,3 +302,20 @@ def test_perturbed_plants_without_stable_poles():
     assert len(plants) == 6 and {pp.kind for pp in plants} == {"gain", "lag"}
     with pytest.raises(lg.OptionError, match="poles"):
         lg.simulate.sample_perturbed_plants(ct.tf([1.0], [1.0, -1.0]), 2, kinds=("poles",))
+
+
+def test_discrete_closed_form_youla():
+    """Discrete closed form with a PI K0: P12 = S0 G_N vanishes at z = 1 (K0's
+    integrator), so the H2 central loop of the Youla method lands on the unit circle
+    unless regularised; the design is then verified and within 1 % of the LMI optimum."""
+    dt = 0.05
+    G = ct.c2d(ct.ss(G_SISO), dt, method="zoh")
+    K0 = ct.c2d(ct.ss(ct.tf([-0.5, -0.1], [1.0, 0.0])), dt, method="tustin")
+    W1 = ct.c2d(ct.ss(ct.tf([0.5, 0.1], [1.0, 1e-5])), dt, method="tustin")
+    P = lg.gimc_plant(G, K0, W1, _static(0.1), None, form="closed")
+    lmi = lg.hinfsyn(P, 1, 1, method="lmi")
+    youla = lg.hinfsyn(P, 1, 1, method="youla")
+    assert lmi.verified and youla.verified
+    assert youla.info["central_regularization"] > 0
+    assert youla.gamma >= lmi.gamma_opt - lmi.gamma_opt_accuracy
+    assert youla.gamma <= lmi.gamma_opt * 1.01

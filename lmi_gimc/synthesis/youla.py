@@ -771,13 +771,35 @@ def _regularized(b: PlantBlocks, eps_u: float, eps_y: float, delta: float) -> Pl
     return PlantBlocks(b.A, B1, b.B2, C1, b.C2, D11, D12, D21, b.D22, b.dt)
 
 
+def _boundary_distance(lam: np.ndarray, dt) -> np.ndarray:
+    """Signed distance of eigenvalues into the stable region (``−Re λ``; ``1 − |λ|``)."""
+    return 1.0 - np.abs(lam) if dt else -lam.real
+
+
+def _marginal(b: PlantBlocks, g) -> bool:
+    """Whether the H2 central loop has a pole a million times closer to the stability
+    boundary than every pole of ``P``: the H2 optimum is not attained there (a zero of
+    ``P12`` or ``P21`` on the boundary, e.g. an integrator of an inner loop), and
+    rounding decides on which side the pole lands."""
+    if b.n == 0:
+        return False
+    ref = np.abs(_boundary_distance(np.linalg.eigvals(b.A), b.dt))
+    ref = ref[ref > 0]
+    if not ref.size:
+        return False
+    loop = np.concatenate([np.linalg.eigvals(b.A + b.B2 @ g.F),
+                           np.linalg.eigvals(b.A + g.L @ b.C2)])
+    return bool(np.min(_boundary_distance(loop, b.dt)) < 1e-6 * np.min(ref))
+
+
 def _central_gains(b: PlantBlocks, omega: np.ndarray):
     """H2 gains of ``b``, regularised where ``b`` is singular (module docstring).
 
     ``b`` is regular when ``D12`` has full column rank and ``D21`` full row rank (to
     1e-12 relative); otherwise ``ε_u``, ``ε_y`` are :data:`REGULARIZATION` times the gain
     scales of ``P12`` and ``P21`` (:func:`_gain_scales`: the first, then the floored one,
-    then both with ``δ``, while the Riccati equations fail). Returns ``(ObserverGains,
+    then both with ``δ``, while the Riccati equations fail or the central loop is
+    marginal, :func:`_marginal`). Returns ``(ObserverGains,
     regularization)``. Raises :class:`SolverError` when even the regularised design fails
     (no stabilising observer-based controller: ``P`` is not stabilisable or detectable).
     """
@@ -798,6 +820,9 @@ def _central_gains(b: PlantBlocks, omega: np.ndarray):
             g = h2_gains(b if eu == 0 else _regularized(b, eu, ey, dl))
         except SolverError as e:
             err = e
+            continue
+        if _marginal(b, g):
+            err = SolverError("the H2 central loop has a pole on the stability boundary")
             continue
         return g, (0.0 if eu == 0 else REGULARIZATION)
     raise SolverError("no stabilising observer-based central controller: the H2 Riccati "

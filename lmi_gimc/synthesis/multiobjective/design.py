@@ -394,7 +394,10 @@ def _youla(st: _Setup, basis, t_start: float) -> MultiobjectiveDesign:
                                accuracy, target, obj, cons, reg, design, info)
     if not out.verified:
         raise VerificationError(f"method='youla': {_failure(out)}", status="not_verified",
-                                details={"optimum": sol.level})
+                                details={"optimum": sol.level},
+                                hint="youla_program='grid' refines every bound to its exact "
+                                     "norm (a bound no controller meets strictly, e.g. "
+                                     "‖T‖∞ ≤ 1 under integral action, defeats the LMIs)")
     return out
 
 
@@ -423,7 +426,9 @@ def _info(ps: passes.PassesResult, s2, Km: ControllerMatrices, t_verify, t_start
 
 
 def _failure(out: MultiobjectiveDesign) -> str:
-    bad = [f"{c.spec.label}: exact {c.norm:.6g} > level {c.bound:.6g}"
+    bad = [f"{c.spec.label}: exact {c.norm:.9g} > level {c.bound:.9g}"
+           + (f" (by {c.norm / c.bound - 1:.2g} relative; tolerance {NORM_RTOL:g})"
+              if math.isfinite(c.norm) and c.bound > 0 else "")
            for c in out.channels if not c.satisfied]
     if not out.stable:
         bad.insert(0, "closed loop unstable")
