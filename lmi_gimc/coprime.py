@@ -32,7 +32,7 @@ from .systems import (
     statespace,
 )
 
-__all__ = ["left_coprime", "CoprimeFactors"]
+__all__ = ["left_coprime", "k0_injection", "CoprimeFactors"]
 
 
 class CoprimeFactors(NamedTuple):
@@ -98,3 +98,15 @@ def left_coprime(G_N) -> CoprimeFactors:
     M = statespace(A + L @ C, L, H @ C, H, G.dt)
     N = statespace(A + L @ C, B + L @ D, H @ C, H @ D, G.dt)
     return CoprimeFactors(M, N, L, H)
+
+
+def k0_injection(K0):
+    """How the inner control ``v`` enters when K0 is implemented from its normalised left
+    coprime factors ``K0 = Ṽ^{-1} Ũ`` (Zhou & Ren): ``Ṽ u = Ũ e + v`` is
+    ``u = C_K ξ + D_K e + H_K^{-1} v`` and ``ξ' = A_K ξ + B_K e − L_K H_K^{-1} v`` with the
+    observer gain and scaling of :func:`left_coprime` (``L_K = 0``,
+    ``H_K = I`` for a stable K0: then ``Ṽ = I``). Returns ``(U_v, X_v)``: ``u += U_v v``,
+    ``ξ' += X_v v``."""
+    f = left_coprime(K0)
+    Hi = np.linalg.inv(f.H)
+    return Hi, -f.L @ Hi

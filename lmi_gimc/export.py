@@ -348,7 +348,8 @@ def discrete_implementation(result, dt: float, *, method: str = "tustin",
 _CONVENTIONS = {
     "gimc": "u = K0 (r − y) − Q f with the residual f = y − G_N u (K0 and G_N as in the "
             "problem file; for an unstable G_N, f = M y − N u with the coprime factors in "
-            "M and N); K is the H∞ controller of the Q-design plant, v = K f, so "
+            "M and N; with [design] k0_factors = 'coprime', V u = U (r − y) − Q f with "
+            "K0's factors in V and U); K is the H∞ controller of the Q-design plant, v = K f, so "
             "Q = −K. Each file holds x' = A x + B in, out = C x + D in (x[k+1] in "
             "discrete time).",
     "mixed_sensitivity": "u = K (r − y): K is an ordinary negative-feedback controller. "
@@ -371,6 +372,9 @@ def export_design(result, directory, *, discrete: DiscreteImplementation | None 
         factors = left_coprime(result.problem.plant)
         if factors.L.any():  # the residual of an unstable G_N
             systems.update(M=factors.M, N=factors.N)
+        if result.problem.k0_coprime:  # K0 = V^{-1} U, implemented as V u = U e − Q f
+            k0 = left_coprime(result.problem.K0)
+            systems.update(V=k0.M, U=k0.N)
     if discrete is not None:
         systems[f"{discrete.name}_discrete"] = discrete.system
     written = [save_controller(sys, out / f"{name}{suffix}")

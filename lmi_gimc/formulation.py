@@ -31,7 +31,7 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
-from .coprime import left_coprime
+from .coprime import k0_injection, left_coprime
 from .errors import SystemError_
 from .systems import as_statespace, is_stable, ss_matrices, statespace
 
@@ -160,7 +160,8 @@ def mixed_sensitivity_plant(G, W1=None, W2=None, W3=None) -> ct.StateSpace:
     return _weighted_plant((Ag, Bc, Cc, Dc), W1s, W2s, W3s, ny, nu, dt)
 
 
-def gimc_plant(G_N, K0=None, W1=None, W2=None, W3=None, *, form: str = "open") -> ct.StateSpace:
+def gimc_plant(G_N, K0=None, W1=None, W2=None, W3=None, *, form: str = "open",
+               k0_coprime: bool = False) -> ct.StateSpace:
     """Generalized plant for the design of the GIMC Youla parameter Q.
 
     Inputs ``[d (ny); v (nu)]``: output disturbance ``d`` and the inner control ``v``
@@ -196,6 +197,11 @@ def gimc_plant(G_N, K0=None, W1=None, W2=None, W3=None, *, form: str = "open") -
     structure: ``T_yd = S0 − S0 G_N Q M̃`` where ``S0 G_N`` vanishes at K0's unstable poles
     (integral action stays); for a stable K0 it is every stabilising controller.
 
+    ``k0_coprime=True`` (closed form only) implements K0 from its normalised left coprime
+    factors, ``Ṽ u = Ũ e + v`` (:func:`lmi_gimc.coprime.k0_injection`): then Q ranges over
+    every stabilising controller also for a K0 with unstable poles (Q may remove its
+    integral action).
+
     For ``form="closed"`` with an unstable G_N, K0 must stabilise G_N.
     """
     if form not in GIMC_FORMS:
@@ -209,7 +215,10 @@ def gimc_plant(G_N, K0=None, W1=None, W2=None, W3=None, *, form: str = "open") -
     ny, nu, dt = Gs.noutputs, Gs.ninputs, Gs.dt
     W1s, W2s, W3s = _weights(W1, W2, W3, ny, nu, "gimc_plant")
     Ks = as_statespace(K0, name="K0") if form == "closed" and K0 is not None else None
-    A, B, Cc, Dc = _nominal_loop(Gs, Ks)
+    if k0_coprime and Ks is None:
+        raise SystemError_("k0_coprime: K0 from its coprime factors needs form='closed' "
+                           "and a K0 (the open form designs Q without K0)")
+    A, B, Cc, Dc = _nominal_loop(Gs, Ks, k0_injection(Ks) if k0_coprime else None)
     if form == "closed" and unstable:
         if not is_stable(statespace(A, B, Cc, Dc, dt)):
             raise SystemError_("K0 does not stabilise G_N (the closed-form loop is unstable)")
@@ -217,9 +226,11 @@ def gimc_plant(G_N, K0=None, W1=None, W2=None, W3=None, *, form: str = "open") -
     return _weighted_plant((A, B, Cc, Dc), W1s, W2s, W3s, ny, nu, dt)
 
 
-def _nominal_loop(Gs, Ks):
+def _nominal_loop(Gs, Ks, k0=None):
     """The loop ``y = G u + d``, ``u = −K0 y + v`` (``Ks`` None: the loop open), inputs
-    ``[d; v]``, outputs ``[y; u; d − y; f = d]``: ``(A, B, C, D)``."""
+    ``[d; v]``, outputs ``[y; u; d − y; f = d]``: ``(A, B, C, D)``. ``k0 = (U_v, X_v)``
+    of :func:`lmi_gimc.coprime.k0_injection`: ``v`` enters ``u`` through ``U_v`` and K0's
+    state through ``X_v``."""
     Ag, Bg, Cg, Dg = ss_matrices(Gs)
     ng = Ag.shape[0]
     ny, nu = Gs.noutputs, Gs.ninputs
@@ -240,7 +251,7 @@ def _nominal_loop(Gs, Ks):
     # u = Ei (-Dk Cg xg + Ck xk - Dk d + v)  (K0 state xk driven by e = -y)
     Ux = np.hstack([-Ei @ Dk @ Cg, Ei @ Ck])
     Ud = -Ei @ Dk
-    Uv = Ei
+    Uv = Ei if k0 is None else Ei @ k0[0]
     # y = Cg xg + Dg u + d
     Yx = np.hstack([Cg, np.zeros((ny, nk))]) + Dg @ Ux
     Yd = np.eye(ny) + Dg @ Ud
@@ -248,6 +259,8 @@ def _nominal_loop(Gs, Ks):
     A = np.block([[Ag, np.zeros((ng, nk))], [np.zeros((nk, ng)), Ak]])
     A = A + np.vstack([Bg @ Ux, -Bk @ Yx])
     B = np.vstack([np.hstack([Bg @ Ud, Bg @ Uv]), np.hstack([-Bk @ Yd, -Bk @ Yv])])
+    if k0 is not None:
+        B[ng:, Yd.shape[1]:] += k0[1]
     n = ng + nk
     # core outputs: e -> W1 gets y (S d), u -> W2 gets u (-(K S) d sign irrelevant),
     # t -> W3 gets d - y (T d), measurement f = d.

@@ -54,7 +54,7 @@ __all__ = [
 ]
 
 
-def gimc_closed_loop(G, G_N, K0, Q=None) -> ct.StateSpace:
+def gimc_closed_loop(G, G_N, K0, Q=None, *, k0_coprime: bool = False) -> ct.StateSpace:
     """Closed loop of the GIMC controller on plant ``G``.
 
     Inputs ``[r (ny); d (ny); d_u (nu)]`` (reference, output disturbance, input
@@ -62,7 +62,8 @@ def gimc_closed_loop(G, G_N, K0, Q=None) -> ct.StateSpace:
     ``[y (ny); u (nu); f (ny)]`` (plant output, control, residual). ``Q=None`` gives the
     plain loop with K0 alone. The realisation keeps the states of G, K0, the internal model
     G_N (an observer for an unstable G_N, :func:`lmi_gimc.coprime.left_coprime`) and Q, so
-    its eigenvalues decide *internal* stability of the implementation.
+    its eigenvalues decide *internal* stability of the implementation. ``k0_coprime``
+    implements K0 from its coprime factors, ``Ṽ u = Ũ e − Q f`` (`lmi_gimc.coprime.k0_injection`).
     """
     Gs, Ns, Ks = (as_statespace(X, name=nm) for X, nm in ((G, "G"), (G_N, "G_N"), (K0, "K0")))
     ny, nu = Ns.noutputs, Ns.ninputs
@@ -74,7 +75,8 @@ def gimc_closed_loop(G, G_N, K0, Q=None) -> ct.StateSpace:
     Ag, Bg, Cg, Dg = ss_matrices(Gs)
     Ak, Bk, Ck, Dk = ss_matrices(Ks)
     Am, Bm, Cm, Dm = ss_matrices(Ns)
-    Aq, Bq, Cq, Dq = _q_on_raw_residual(Q, ny, nu, factors.H)
+    k0 = left_coprime(Ks) if k0_coprime else None
+    Aq, Bq, Cq, Dq = _q_on_raw_residual(Q, ny, nu, factors.H, k0)
     ng, nk, nm, nq = Ag.shape[0], Ak.shape[0], Am.shape[0], Aq.shape[0]
     n = ng + nk + nm + nq
     ig, ik, im, iq = (slice(0, ng), slice(ng, ng + nk), slice(ng + nk, ng + nk + nm),
@@ -83,13 +85,7 @@ def gimc_closed_loop(G, G_N, K0, Q=None) -> ct.StateSpace:
     #   (I − Dq Dm) u + (Dk + Dq) y = Ck xk − Cq xq + Dq Cm xm + Dk r
     #   −Dg u + y                   = Cg xg + d + Dg d_u
     M = np.block([[np.eye(nu) - Dq @ Dm, Dk + Dq], [-Dg, np.eye(ny)]])
-    # M is invertible iff its Schur complement is; judged against the size of its terms
-    # (a large feedthrough of Q alone does not make the loop ill-posed)
-    terms = (np.eye(nu), Dq @ Dm, (Dk + Dq) @ Dg)
-    schur = terms[0] - terms[1] + terms[2]
-    size = sum(float(np.linalg.norm(t, 2)) for t in terms)
-    if np.linalg.svd(schur, compute_uv=False).min(initial=np.inf) <= 1e-12 * size:
-        raise SystemError_("ill-posed GIMC loop (algebraic loop through the feedthroughs)")
+    _check_well_posed(Dq, Dm, Dk, Dg)
     Sx = np.zeros((nu + ny, n))
     Sx[:nu, ik] = Ck
     Sx[:nu, iq] = -Cq
@@ -118,6 +114,10 @@ def gimc_closed_loop(G, G_N, K0, Q=None) -> ct.StateSpace:
     A[ik] = -Bk @ Yx
     A[ik, ik] += Ak
     B[ik] = Bk @ (Rw - Yw)
+    if k0 is not None:  # −L_K v' with v' = u − Ck xk − Dk e (K0's own residual)
+        A[ik] -= k0.L @ (Ux + Dk @ Yx)
+        A[ik, ik] += k0.L @ Ck
+        B[ik] -= k0.L @ (Uw - Dk @ (Rw - Yw))
     L = factors.L  # the internal model observes G_N through r (0 if G_N stable)
     A[im] = Bm @ Ux - L @ Fx
     A[im, im] += Am
@@ -130,15 +130,29 @@ def gimc_closed_loop(G, G_N, K0, Q=None) -> ct.StateSpace:
     return statespace(A, B, C, D, Ns.dt)
 
 
-def _q_on_raw_residual(Q, ny: int, nu: int, H: np.ndarray):
+def _check_well_posed(Dq, Dm, Dk, Dg) -> None:
+    """Refuse a singular algebraic loop. Its matrix is invertible iff its Schur complement
+    is; judged against the size of its terms (a large feedthrough of Q alone does not make
+    the loop ill-posed)."""
+    terms = (np.eye(Dq.shape[0]), Dq @ Dm, (Dk + Dq) @ Dg)
+    schur = terms[0] - terms[1] + terms[2]
+    size = sum(float(np.linalg.norm(t, 2)) for t in terms)
+    if np.linalg.svd(schur, compute_uv=False).min(initial=np.inf) <= 1e-12 * size:
+        raise SystemError_("ill-posed GIMC loop (algebraic loop through the feedthroughs)")
+
+
+def _q_on_raw_residual(Q, ny: int, nu: int, H: np.ndarray, k0=None):
     """The matrices of ``Q`` fed by the raw residual ``r`` (``f = H r``, see
-    :mod:`lmi_gimc.coprime`); a zero static Q for ``None``."""
+    :mod:`lmi_gimc.coprime`), its output ``v`` entering as ``H_K^{-1} v`` when K0 is
+    implemented from its factors ``k0`` (`lmi_gimc.coprime.k0_injection`); a zero Q for ``None``."""
     if Q is None:
         return np.zeros((0, 0)), np.zeros((0, ny)), np.zeros((nu, 0)), np.zeros((nu, ny))
     Qs = as_statespace(Q, name="Q")
     if Qs.ninputs != ny or Qs.noutputs != nu:
         raise SystemError_(f"Q is {Qs.noutputs}x{Qs.ninputs}; expected {nu}x{ny}")
     Aq, Bq, Cq, Dq = ss_matrices(Qs)
+    if k0 is not None:
+        Cq, Dq = np.linalg.solve(k0.H, Cq), np.linalg.solve(k0.H, Dq)
     return Aq, Bq @ H, Cq, Dq @ H
 
 
@@ -152,10 +166,13 @@ class GimcLoop:
     G_N: ct.StateSpace
     K0: ct.StateSpace
     Q: ct.StateSpace | None = None
+    #: K0 implemented from its coprime factors (:func:`gimc_closed_loop`)
+    k0_coprime: bool = False
 
     def closed_loop(self, G=None) -> ct.StateSpace:
         """Inputs ``[r; d; d_u]``, outputs ``[y; u; f]`` at plant ``G`` (default nominal)."""
-        return gimc_closed_loop(self.G_N if G is None else G, self.G_N, self.K0, self.Q)
+        return gimc_closed_loop(self.G_N if G is None else G, self.G_N, self.K0, self.Q,
+                                k0_coprime=self.k0_coprime)
 
     def maps(self, G=None) -> dict[str, ct.StateSpace]:
         """Closed-loop maps ``yr, yd, ur, ud`` (output disturbance) and ``ydu, udu``

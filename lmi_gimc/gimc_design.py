@@ -101,6 +101,10 @@ def gimc_form(problem: Problem, form: str | None = None) -> str | None:
     if form not in GIMC_FORMS:
         raise ProblemError(f"form must be one of {GIMC_FORMS}, got {form!r}",
                            file=problem.path, key="design.form")
+    if problem.k0_coprime and form != "closed":
+        raise ProblemError("K0 from its coprime factors needs form = 'closed' (the open "
+                           "form designs Q without K0)", file=problem.path,
+                           key="design.k0_factors")
     return form
 
 
@@ -113,7 +117,8 @@ def problem_plant(problem: Problem, form: str | None = None) -> ProblemPlant:
     """
     form = gimc_form(problem, form)
     if form is not None:
-        P = gimc_plant(problem.plant, problem.K0, problem.W1, problem.W2, problem.W3, form=form)
+        P = gimc_plant(problem.plant, problem.K0, problem.W1, problem.W2, problem.W3,
+                       form=form, k0_coprime=problem.k0_coprime)
         return ProblemPlant(P, problem.ny, problem.nu, "gimc")
     P = mixed_sensitivity_plant(problem.plant, problem.W1, problem.W2, problem.W3)
     return ProblemPlant(P, problem.ny, problem.nu, "mixed_sensitivity")
@@ -288,11 +293,12 @@ def _problem_options(problem: Problem, kind: str, method: str,
     options = dict(options)
     if method != "youla" or "specs" in options:
         return options
-    if kind != "gimc":
+    if kind != "gimc" or problem.k0_coprime:
         if problem.design.get("youla"):
-            raise ProblemError("the Youla specifications are about the GIMC parameter Q; "
-                               "this problem has no [K0]", file=problem.path,
-                               key="design.youla")
+            why = ("K0 is implemented from its coprime factors (the specifications assume "
+                   "Ṽ = I)" if kind == "gimc" else "this problem has no [K0]")
+            raise ProblemError(f"the Youla specifications are about the GIMC parameter Q; "
+                               f"{why}", file=problem.path, key="design.youla")
         return options
     options["specs"] = youla_specs_from_problem(problem)
     return options
@@ -402,6 +408,16 @@ def _similar(M: np.ndarray, S: np.ndarray) -> np.ndarray:
     return out
 
 
+def _ratio(S0: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """``S0^{-1} T`` per frequency; NaN where ``S0`` is singular (K0's integrator)."""
+    out = np.full_like(T, np.nan)
+    for k in range(T.shape[0]):
+        s = np.linalg.svd(S0[k], compute_uv=False)
+        if s[-1] > 1e-12 * max(s[0], 1e-300):
+            out[k] = np.linalg.solve(S0[k], T[k])
+    return out
+
+
 def _sigma_max(S: np.ndarray) -> np.ndarray:
     """Largest singular value per frequency; NaN where ``S`` has a NaN."""
     out = np.full(S.shape[0], np.nan)
@@ -431,12 +447,13 @@ class GimcDesign:
     @cached_property
     def loop(self) -> GimcLoop:
         return GimcLoop(as_statespace(self.problem.plant), as_statespace(self.problem.K0),
-                        self.Q)
+                        self.Q, k0_coprime=self.problem.k0_coprime)
 
     @cached_property
     def pi_loop(self) -> GimcLoop:
         """The reference loop with K0 alone (the paper's 'simple PI')."""
-        return GimcLoop(as_statespace(self.problem.plant), as_statespace(self.problem.K0), None)
+        return GimcLoop(as_statespace(self.problem.plant), as_statespace(self.problem.K0), None,
+                        k0_coprime=self.problem.k0_coprime)
 
     # -- analysis --------------------------------------------------------------------------
     def _rs(self, loop: GimcLoop) -> RobustStability:
@@ -487,6 +504,10 @@ class GimcDesign:
         # I − G_N Q M̃ = M̃^{-1} (I − Ñ Q) M̃ from the responses of the factors (finite at
         # poles of G_N on the axis for SISO); the solves scale with the cube of each
         # factor's order rather than of their sum
+        if self.problem.k0_coprime:  # Ṽ^{-1} enters: the ratio of the loops' responses
+            return -20 * np.log10(_sigma_max(_ratio(
+                frequency_response(self.pi_loop.maps()["yd"], w),
+                frequency_response(self.loop.maps()["yd"], w))))
         M, N = left_coprime(self.loop.G_N)[:2]
         G = frequency_response(N, w)
         S = np.eye(G.shape[1])[None] - G @ frequency_response(self.Q, w)
@@ -540,6 +561,7 @@ class GimcDesign:
             "problem": self.problem.name,
             "method": self.method,
             "form": self.form,
+            "k0_factors": "coprime" if self.problem.k0_coprime else "identity",
             **design_fields(self.design),
             "Q_order": int(self.Q.nstates),
             "Q_poles": pole_list(self.Q),

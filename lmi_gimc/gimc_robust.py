@@ -145,11 +145,12 @@ def robust_plant(problem: Problem, form: str, spec: RobustSpec):
             problem.uncertainty.kind == "multiplicative":
         raise OptionError("robust_stability: for a MIMO plant only output_multiplicative "
                           "uncertainty is supported (T is the output map)")
-    P = gimc_plant(G, K0, problem.W1, problem.W2, problem.W3, form=form)
+    P = gimc_plant(G, K0, problem.W1, problem.W2, problem.W3, form=form,
+                   k0_coprime=problem.k0_coprime)
     rows = {"objective": list(range(P.noutputs - ny))}
     Pc = gimc_plant(G, K0, None, ct.tf([1.0], [1.0]),
                     uncertainty_weight(problem) if spec.robust_stability else None,
-                    form="closed")
+                    form="closed", k0_coprime=problem.k0_coprime)
     # closed-form rows: [z2 = T_ud d (nu); z3 = W_Δ T d (ny) if present; f]
     n0 = len(rows["objective"])
     extra: list[int] = []

@@ -78,6 +78,7 @@ _DISTURBANCE_AT = ("output", "input")
 _SWEEP_SCALES = ("linear", "log")
 _DESIGN_FORMS = ("open", "closed")
 _YOULA_PROGRAMS = ("kyp", "grid")
+_K0_FACTORS = ("identity", "coprime")
 _WEIGHTS = ("W1", "W2", "W3")
 
 _WEIGHT_OPS = ("scale", "dc_gain", "hf_gain", "corner", "constant")
@@ -284,6 +285,12 @@ class Problem:
     def dt(self) -> float:
         """Time base of the problem: 0 for continuous time, else the sampling time."""
         return _dt_number(self.plant)
+
+    @property
+    def k0_coprime(self) -> bool:
+        """GIMC implements K0 from its coprime factors (``[design] k0_factors =
+        "coprime"``; default ``"identity"``: ``Ṽ = I``, ``Ũ = K0``)."""
+        return self.design.get("k0_factors", "identity") == "coprime"
 
     # -- parameters --------------------------------------------------------------------
 
@@ -1385,6 +1392,8 @@ class _Checker(_Reporter):
             parser.string(p.design["method"], "design.method")
         if "youla_program" in p.design:
             parser.choice(p.design["youla_program"], "design.youla_program", _YOULA_PROGRAMS)
+        if "k0_factors" in p.design:
+            parser.choice(p.design["k0_factors"], "design.k0_factors", _K0_FACTORS)
         if "robust_stability" in p.design:
             parser.boolean(p.design["robust_stability"], "design.robust_stability")
         if "laguerre" in p.design:

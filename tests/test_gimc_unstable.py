@@ -261,6 +261,13 @@ def test_population_closed_form_is_a_restriction_of_the_plain_problem(k):
     Q = lg.q_from_controller(gimc.controller)
     loop = lg.GimcLoop(ct.ss(G), ct.ss(K0), Q)
     assert loop.is_stable()
+    # K0 from its coprime factors: every stabilising controller, stable K0 or not
+    coprime = lg.hinfsyn(lg.gimc_plant(G, K0, W1, W2, None, form="closed", k0_coprime=True),
+                         size, size, method="riccati")
+    tol_c = plain.gamma_opt_accuracy + coprime.gamma_opt_accuracy + 1e-9 * plain.gamma_opt
+    assert abs(coprime.gamma_opt - plain.gamma_opt) <= tol_c
+    assert lg.GimcLoop(ct.ss(G), ct.ss(K0), lg.q_from_controller(coprime.controller),
+                       k0_coprime=True).is_stable()
     M = lg.left_coprime(G).M
     S0 = ct.feedback(_static(np.eye(size)), ct.ss(G) * ct.ss(K0))
     w = np.logspace(-2, 1, 9) if G.dt in (0, None) else np.logspace(-2, 1, 9) * 0.1 / G.dt
@@ -319,3 +326,57 @@ def test_discrete_closed_form_youla():
     assert youla.info["central_regularization"] > 0
     assert youla.gamma >= lmi.gamma_opt - lmi.gamma_opt_accuracy
     assert youla.gamma <= lmi.gamma_opt * 1.01
+
+
+def _coprime_problem():
+    p = lg.load_problem(PROBLEM)
+    return dataclasses.replace(p, design={"form": "closed", "k0_factors": "coprime"})
+
+
+def test_k0_from_its_coprime_factors():
+    """``[design] k0_factors = "coprime"`` (Zhou & Ren's GIMC: ``Ṽ u = Ũ e − Q f``): the
+    PI's integrator no longer restricts Q, so the closed-form optimum is the plain S/KS
+    optimum (Riccati now applies: P12 has no zero at s = 0), every method's loop is
+    internally stable, T_yr is still K0's, and the implemented loop's weighted maps are
+    the design plant's."""
+    p = _coprime_problem()
+    plain = lg.hinfsyn(lg.mixed_sensitivity_plant(p.plant, p.W1, p.W2, p.W3), 1, 1,
+                       method="riccati")
+    w = np.logspace(-3, 2, 11)
+    for m in ("riccati", "lmi", "youla"):
+        g = lg.design_gimc(p, m)
+        assert g.design.verified and g.loop.is_stable(), m
+        assert g.tracking_deviation < 1e-8, m
+        S = _resp(g.loop.maps()["yd"], w)[:, 0, 0]
+        KS = _resp(g.loop.maps()["ud"], w)[:, 0, 0]
+        z = np.hypot(np.abs(_resp(ct.ss(p.W1), w)[:, 0, 0] * S),
+                     np.abs(_resp(ct.ss(p.W2), w)[:, 0, 0] * KS))
+        Hd = _resp(lg.lft(g.design.plant, g.design.controller, 1, 1), w)[:, :, 0]
+        np.testing.assert_allclose(z, np.linalg.norm(Hd, axis=1), rtol=1e-8)
+        s = g.summary()
+        assert s["k0_factors"] == "coprime" and s["rejection_improvement_db"]["1.0"] is not None
+        json.dumps(s)
+    riccati = lg.design_gimc(p, "riccati").design
+    assert riccati.gamma_opt == pytest.approx(plain.gamma_opt, rel=1e-7)
+
+
+def test_k0_coprime_export_and_refusals(tmp_path):
+    p = _coprime_problem()
+    g = lg.design_gimc(p, "riccati")
+    names = {f.name for f in lg.export_design(g, tmp_path)}
+    assert {"V.json", "U.json", "M.json", "N.json"} <= names
+    V, U = (lg.load_controller(tmp_path / f"{k}.json") for k in ("V", "U"))
+    w = np.logspace(-2, 2, 9)
+    np.testing.assert_allclose(_resp(U, w) / _resp(V, w), _resp(ct.ss(p.K0), w), rtol=1e-9)
+    with pytest.raises(lg.ProblemError, match="design.k0_factors"):
+        lg.design_gimc(p, "lmi", form="open")
+    youla = dataclasses.replace(p, design={**p.design, "youla": {"integral_action": True}})
+    with pytest.raises(lg.ProblemError, match="coprime factors"):
+        lg.design_gimc(youla, "youla")
+    robust = lg.design_gimc(p, "youla", robust_stability=True, youla_program="grid")
+    assert robust.multiobjective.verified and robust.loop.is_stable()
+    assert robust.robust_stability["GIMC"].peak <= 1 + BOUND_RTOL
+    data = {"plant": {"num": [1.0], "den": [1.0, 1.0]}, "K0": 1.0, "W1": 1.0,
+            "design": {"k0_factors": "left"}}
+    with pytest.raises(lg.ProblemError, match="design.k0_factors"):
+        lg.problem_from_dict(data)
