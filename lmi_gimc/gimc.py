@@ -192,7 +192,8 @@ class GimcLoop:
         return is_stable(self.closed_loop(G))
 
     def complementary_sensitivity(self) -> ct.StateSpace:
-        """Nominal ``T = S0 G_N (K0 + Q M̃)``: the map seen by a multiplicative uncertainty.
+        """Nominal ``T = S0 G_N (K0 + Q M̃)`` (``Ṽ^{-1} Q M̃`` with ``k0_coprime``): the map
+        seen by a multiplicative uncertainty.
 
         Realised as the map from an input-multiplicative perturbation signal
         (``y += G_N w``) to ``−u``; equal to the output form for SISO loops.

@@ -408,13 +408,18 @@ def _similar(M: np.ndarray, S: np.ndarray) -> np.ndarray:
     return out
 
 
-def _ratio(S0: np.ndarray, T: np.ndarray) -> np.ndarray:
-    """``S0^{-1} T`` per frequency; NaN where ``S0`` is singular (K0's integrator)."""
-    out = np.full_like(T, np.nan)
+def _ratio_sigma(S0: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """``σ̄(S0^{-1} T)`` per frequency. Where ``S0`` is singular against both sizes (K0's
+    integrator at DC): ``inf`` if ``T`` is not (Q removed the integral action), NaN if
+    both vanish."""
+    out = np.empty(T.shape[0])
     for k in range(T.shape[0]):
         s = np.linalg.svd(S0[k], compute_uv=False)
-        if s[-1] > 1e-12 * max(s[0], 1e-300):
-            out[k] = np.linalg.solve(S0[k], T[k])
+        t = float(np.linalg.norm(T[k], 2))
+        if s[-1] > 1e-12 * max(s[0], t, 1e-300):
+            out[k] = np.linalg.svd(np.linalg.solve(S0[k], T[k]), compute_uv=False)[0]
+        else:
+            out[k] = np.inf if t > 1e-12 * max(s[0], 1.0) else np.nan
     return out
 
 
@@ -505,9 +510,10 @@ class GimcDesign:
         # poles of G_N on the axis for SISO); the solves scale with the cube of each
         # factor's order rather than of their sum
         if self.problem.k0_coprime:  # Ṽ^{-1} enters: the ratio of the loops' responses
-            return -20 * np.log10(_sigma_max(_ratio(
-                frequency_response(self.pi_loop.maps()["yd"], w),
-                frequency_response(self.loop.maps()["yd"], w))))
+            with np.errstate(divide="ignore"):
+                return -20 * np.log10(_ratio_sigma(
+                    frequency_response(self.pi_loop.maps()["yd"], w),
+                    frequency_response(self.loop.maps()["yd"], w)))
         M, N = left_coprime(self.loop.G_N)[:2]
         G = frequency_response(N, w)
         S = np.eye(G.shape[1])[None] - G @ frequency_response(self.Q, w)

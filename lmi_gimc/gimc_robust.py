@@ -8,7 +8,8 @@ measuring the same residual ``f = d`` (``f = M̃ d`` for an unstable G_N: closed
 closed-loop poles are the plant's and Q's):
 
 * ``z_T = W_Δ T d``, ``T = S0 G_N (K0 + Q M̃)`` (``M̃ = I`` for a stable G_N,
-  :mod:`lmi_gimc.coprime`): ``‖W_Δ T‖∞ ≤ 1`` is the small-gain
+  :mod:`lmi_gimc.coprime`; ``Ṽ^{-1} Q M̃`` with ``k0_factors = "coprime"``):
+  ``‖W_Δ T‖∞ ≤ 1`` is the small-gain
   condition for the problem's multiplicative uncertainty (``W_Δ = bound · weight``);
 * ``z_u = T_ud d``, ``T_ud = −S0 (K0 + Q M̃)``: ``‖T_ud‖∞ ≤ control_bound``, the gain from
   an output disturbance to the plant input at the nominal plant;

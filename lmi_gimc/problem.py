@@ -1394,6 +1394,7 @@ class _Checker(_Reporter):
             parser.choice(p.design["youla_program"], "design.youla_program", _YOULA_PROGRAMS)
         if "k0_factors" in p.design:
             parser.choice(p.design["k0_factors"], "design.k0_factors", _K0_FACTORS)
+            _check_k0_factors(parser, p)
         if "robust_stability" in p.design:
             parser.boolean(p.design["robust_stability"], "design.robust_stability")
         if "laguerre" in p.design:
@@ -1404,6 +1405,22 @@ class _Checker(_Reporter):
                 if not (math.isfinite(value) and value > 0):
                     raise parser.fail(f"design.{key}", f"must be positive and finite, got "
                                                        f"{value!r}")
+
+
+def _check_k0_factors(parser: _Parser, p: Problem) -> None:
+    """``k0_factors = "coprime"`` needs a K0, ``form = "closed"`` and no
+    ``[design.youla]`` table (its specifications assume ``Ṽ = I``)."""
+    if p.design["k0_factors"] != "coprime":
+        return
+    if p.K0 is None:
+        raise parser.fail("design.k0_factors", "K0's coprime factors need a [K0]")
+    if p.design.get("form", "open") != "closed":
+        raise parser.fail("design.k0_factors", "K0 from its coprime factors needs "
+                                               "form = \"closed\" in [design] (the open "
+                                               "form designs Q without K0)")
+    if p.design.get("youla"):
+        raise parser.fail("design.youla", "the [design.youla] specifications assume "
+                                          "Ṽ = I; drop them or k0_factors = \"coprime\"")
 
 
 def _check_laguerre(parser: _Parser, value) -> None:

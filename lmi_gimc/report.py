@@ -429,7 +429,8 @@ def _md_gimc_analysis(gd: GimcDesign, figs: ReportFigures) -> list[str]:
           + (" weighted" if unc is not None and unc.weight is not None else "")
           + ". Small-gain condition ‖W_Δ T‖∞ ≤ 1 with T = S0·G_N·(K0 + Q) (the paper's eq. 9 "
           "prints K0 − Q, a sign typo against its eqs. 6–7; for an unstable G_N, "
-          "T = S0·G_N·(K0 + Q·M̃) with the coprime factor M̃).", "",
+          "T = S0·G_N·(K0 + Q·M̃) with the coprime factor M̃, and Ṽ⁻¹·Q·M̃ when K0 is "
+          "implemented from its coprime factors).", "",
           "| loop | ‖W_Δ T‖∞ | peak at [rad/s] | margin 1/‖W_Δ T‖∞ | condition |",
           "|---|---|---|---|---|"]
     for k in ("PI", "GIMC"):

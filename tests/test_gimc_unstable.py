@@ -370,9 +370,15 @@ def test_k0_coprime_export_and_refusals(tmp_path):
     np.testing.assert_allclose(_resp(U, w) / _resp(V, w), _resp(ct.ss(p.K0), w), rtol=1e-9)
     with pytest.raises(lg.ProblemError, match="design.k0_factors"):
         lg.design_gimc(p, "lmi", form="open")
-    youla = dataclasses.replace(p, design={**p.design, "youla": {"integral_action": True}})
-    with pytest.raises(lg.ProblemError, match="coprime factors"):
-        lg.design_gimc(youla, "youla")
+    with pytest.raises(lg.ProblemError, match="design.youla"):
+        dataclasses.replace(p, design={**p.design, "youla": {"integral_action": True}})
+    with pytest.raises(lg.ProblemError, match='form = "closed"'):
+        dataclasses.replace(p, design={"k0_factors": "coprime"})
+    with pytest.raises(lg.ProblemError, match="need a"):
+        lg.problem_from_dict({"plant": {"num": [1.0], "den": [1.0, 1.0]}, "W1": 1.0,
+                              "design": {"form": "closed", "k0_factors": "coprime"}})
+    again = lg.problem_from_dict(p.to_dict())  # the key survives the round trip
+    assert again.k0_coprime and again.with_params({}).k0_coprime
     robust = lg.design_gimc(p, "youla", robust_stability=True, youla_program="grid")
     assert robust.multiobjective.verified and robust.loop.is_stable()
     assert robust.robust_stability["GIMC"].peak <= 1 + BOUND_RTOL
@@ -380,3 +386,37 @@ def test_k0_coprime_export_and_refusals(tmp_path):
             "design": {"k0_factors": "left"}}
     with pytest.raises(lg.ProblemError, match="design.k0_factors"):
         lg.problem_from_dict(data)
+
+
+@pytest.mark.parametrize("dt", [0, 0.02], ids=["ct", "zoh"])
+def test_k0_coprime_loop_is_the_closed_form_plant(dt):
+    """The implemented loop (K0 from its coprime factors) and the closed-form design plant
+    close to the same S and KS for an arbitrary stable Q: 2×2 unstable plant, a diagonal
+    PI K0 (unstable: its factors are not Ṽ = I), continuous and discrete (Tustin K0)."""
+    G = G_MIMO if not dt else ct.c2d(G_MIMO, dt, method="zoh")
+    Wi = _static(np.eye(2))
+    K0 = ct.append(ct.ss(ct.tf([4.0, 2.0], [1.0, 0.0])), ct.ss(ct.tf([1.0, 0.5], [1.0, 0.0])))
+    if dt:
+        K0 = ct.c2d(K0, dt, method="tustin")
+    assert lg.left_coprime(K0).L.any()
+    Q = ct.ss(ct.tf([[[1.0], [0.5]], [[0.0], [2.0]]], [[[1.0, 1.0], [1.0, 2.0]],
+                                                      [[1.0], [1.0, 3.0]]]))
+    if dt:
+        Q = ct.c2d(Q, dt, method="zoh")
+    P = lg.gimc_plant(G, K0, Wi, Wi, None, form="closed", k0_coprime=True)
+    w = W if not dt else _on_circle(G, 12)
+    H = _resp(lg.lft(P, -Q, 2, 2), w)
+    loop = lg.GimcLoop(ct.ss(G), ct.ss(K0), Q, k0_coprime=True)
+    np.testing.assert_allclose(H[:, :2], _resp(loop.maps()["yd"], w), rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(H[:, 2:4], _resp(loop.maps()["ud"], w), rtol=1e-8, atol=1e-10)
+    assert loop.is_stable()
+
+
+def test_marginal_central_check_keeps_a_genuine_slow_pole():
+    """A leaky PI (pole at −1e-9) in the closed form: the H2 central loop's slow pole is
+    genuine, not rounding, and the regular central design is kept."""
+    G = ct.tf([9000.0], [1.0, 30.0, 700.0, 1000.0])
+    P = lg.gimc_plant(G, ct.tf([0.5, 0.1], [1.0, 1e-9]), ct.tf([0.5, 0.1], [1.0, 1e-2]), 0.1,
+                      None, form="closed")
+    d = lg.hinfsyn(P, 1, 1, method="youla")
+    assert d.verified and d.info["central_regularization"] == 0.0

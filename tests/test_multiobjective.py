@@ -171,7 +171,12 @@ def test_h2_norm_first_order_closed_forms():
 def test_h2_norm_against_impulse_sum_and_frequency_integral():
     rng = np.random.default_rng(7)
     for _ in range(3):
-        G = ct.rss(5, 2, 3)
+        # a seeded random stable system (ct.rss draws from numpy's global state), poles
+        # at least 0.5 left of the axis so that the Markov sum below converges
+        A = rng.standard_normal((5, 5))
+        A -= (np.max(np.linalg.eigvals(A).real) + 0.5 + rng.random()) * np.eye(5)
+        G = ct.ss(A, rng.standard_normal((5, 3)), rng.standard_normal((2, 5)),
+                  rng.standard_normal((2, 3)))
         Gd = ct.c2d(G, 0.2)
         A, B, C, D = (np.asarray(M) for M in (Gd.A, Gd.B, Gd.C, Gd.D))
         total, X = float(np.sum(D**2)), B.copy()
@@ -188,7 +193,6 @@ def test_h2_norm_against_impulse_sum_and_frequency_integral():
 
         val, _ = sint.quad(integrand, 0.0, math.pi / 2, limit=500, epsabs=0, epsrel=1e-11)
         assert h2_norm(Gc) == pytest.approx(math.sqrt(val / math.pi), rel=1e-8)
-        rng.random()
 
 
 # --------------------------------------------------------------------------------------
@@ -461,3 +465,21 @@ def test_youla_route_h2_constraint_and_feedthrough():
     with pytest.raises(lg.OptionError, match="D11 of the channel is nonzero"):
         lg.multiobjective(seed, 1, 1, minimize=lg.H2(z=[0]), method="youla",
                           basis=lg.Laguerre(10.0, 6))
+
+
+def test_youla_route_h2_objective_with_an_active_hinf_bound():
+    """An H2 objective pressed against an H∞ bound: the LMIs hold to the solver's
+    tolerance only, so the route re-solves with the bound tightened by the exact norm's
+    miss; every delivered design meets its bound to 1e-6 (measured misses before: up to
+    6e-4)."""
+    P = _h2_gimc_plant()
+    basis = lg.Laguerre(10.0, 12)
+    free = lg.multiobjective(P, 1, 1, minimize=lg.Hinf(), constraints=[lg.H2(bound=1e3)],
+                             method="youla", basis=basis).optimum
+    for factor in (1.001, 1.05, 1.1):
+        d = lg.multiobjective(P, 1, 1, minimize=lg.H2(),
+                              constraints=[lg.Hinf(bound=factor * free)], method="youla",
+                              basis=basis)
+        assert d.verified
+        (c,) = d.constraints
+        assert c.norm <= factor * free * (1 + 1e-6)

@@ -777,19 +777,24 @@ def _boundary_distance(lam: np.ndarray, dt) -> np.ndarray:
 
 
 def _marginal(b: PlantBlocks, g) -> bool:
-    """Whether the H2 central loop has a pole a million times closer to the stability
-    boundary than every pole of ``P``: the H2 optimum is not attained there (a zero of
-    ``P12`` or ``P21`` on the boundary, e.g. an integrator of an inner loop), and
-    rounding decides on which side the pole lands."""
+    """Whether the H2 central loop has a pole at rounding distance from the stability
+    boundary (below ``1e-12·max(1, ρ(A))``, discrete: ``1e-12``) and a million times
+    closer to it than every pole of ``P`` off the boundary: the H2 optimum is not attained
+    there (a zero of ``P12`` or ``P21`` on the boundary, e.g. an integrator of an inner
+    loop), and rounding decides on which side the pole lands. ``False`` when every pole of
+    ``P`` is on the boundary."""
     if b.n == 0:
         return False
-    ref = np.abs(_boundary_distance(np.linalg.eigvals(b.A), b.dt))
+    lam = np.linalg.eigvals(b.A)
+    ref = np.abs(_boundary_distance(lam, b.dt))
     ref = ref[ref > 0]
     if not ref.size:
         return False
     loop = np.concatenate([np.linalg.eigvals(b.A + b.B2 @ g.F),
                            np.linalg.eigvals(b.A + g.L @ b.C2)])
-    return bool(np.min(_boundary_distance(loop, b.dt)) < 1e-6 * np.min(ref))
+    floor = 1e-12 if b.dt else 1e-12 * max(1.0, float(np.max(np.abs(lam))))
+    worst = float(np.min(_boundary_distance(loop, b.dt)))
+    return bool(worst < floor and worst < 1e-6 * float(np.min(ref)))
 
 
 def _central_gains(b: PlantBlocks, omega: np.ndarray):
@@ -826,8 +831,9 @@ def _central_gains(b: PlantBlocks, omega: np.ndarray):
             continue
         return g, (0.0 if eu == 0 else REGULARIZATION)
     raise SolverError("no stabilising observer-based central controller: the H2 Riccati "
-                      "equations have no stabilising solution even regularised (is P "
-                      "stabilisable by u and detectable from y?)",
+                      "equations have no stabilising solution even regularised, or their "
+                      "loop keeps a pole on the stability boundary (is P stabilisable by u "
+                      "and detectable from y?)",
                       hint="check lmi_gimc.check_assumptions(P, nmeas, ncon)") from err
 
 

@@ -38,6 +38,8 @@ from .verification import NORM_RTOL, check_channel, check_region
 __all__ = ["multiobjective", "METHODS"]
 
 METHODS = ("lmi", "youla")
+#: times the Youla route re-solves with the constraints its exact norms missed tightened
+YOULA_RETIGHTEN = 3
 
 #: Clarabel options used unless the caller overrides them: the iterate of an
 #: "InsufficientProgress" stop is returned (as optimal_inaccurate); every controller is
@@ -300,7 +302,7 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
         The controller's basis for ``method="youla"`` (its poles are the controller's).
     youla_program, youla_options
         ``method="youla"``: ``"kyp"`` (:mod:`.youla_route`, one bounded-real LMI per
-        channel; H∞ channels, a stable P with ``P22 = 0``, ``nu = ny = 1``) or ``"grid"``
+        channel; H∞ and H2 channels, a stable P with ``P22 = 0``, ``nu = ny = 1``) or ``"grid"``
         (:mod:`.youla_grid`, the gridded SOCP; H∞ channels, any stabilisable P), and for
         ``"grid"`` options of :func:`~lmi_gimc.synthesis.youla.hinfsyn_youla`.
 
@@ -364,12 +366,39 @@ def _youla_route(st: _Setup, basis, program: str, options, t_start: float):
 
 
 def _youla(st: _Setup, basis, t_start: float) -> MultiobjectiveDesign:
-    """The Youla route (:mod:`.youla_route`): solve, realise K, verify like the SGC route."""
+    """The Youla route (:mod:`.youla_route`): solve, realise K, verify like the SGC route.
+
+    A constraint whose exact norm misses its bound (the LMIs hold to the solver's
+    tolerance only) is tightened by its miss and the program solved again, at most
+    :data:`YOULA_RETIGHTEN` times."""
     b = partition(st.P, st.nmeas, st.ncon)
     youla_route.check_plant(b, basis)
     youla_route.check_basis(basis, st.region, 0)
-    sol = youla_route.solve_youla(b, st.user_chans, [s.bound for s in st.specs[1:]], basis,
-                                  st.solver, st.options)
+    levels = [s.bound for s in st.specs[1:]]
+    for _ in range(YOULA_RETIGHTEN + 1):
+        out, sol = _youla_once(st, b, basis, levels, t_start)
+        misses = [(k, c.norm / c.spec.bound) for k, c in enumerate(out.constraints)
+                  if not c.satisfied and out.stable and math.isfinite(c.norm)]
+        if out.verified or not misses or max(m for _, m in misses) > 1.1:
+            break
+        for k, ratio in misses:
+            levels[k] /= ratio * (1 + 1e-6)
+    if not out.verified:
+        grid = not any(isinstance(s, H2) for s in st.specs)
+        raise VerificationError(f"method='youla': {_failure(out)}", status="not_verified",
+                                details={"optimum": sol.level},
+                                hint="youla_program='grid' refines every bound to its exact "
+                                     "norm (a bound no controller meets strictly, e.g. "
+                                     "‖T‖∞ ≤ 1 under integral action, defeats the LMIs)"
+                                if grid else None)
+    return out
+
+
+def _youla_once(st: _Setup, b, basis, levels: list, t_start: float):
+    """One solve of the Youla route at constraint levels ``levels``: the verified
+    :class:`MultiobjectiveDesign` (constraints judged against the user's bounds) and the
+    solution."""
+    sol = youla_route.solve_youla(b, st.user_chans, levels, basis, st.solver, st.options)
     K = basis.realize(sol.theta)
     CL = lft(st.P, K, st.nmeas, st.ncon)
     stable = bool(stability_margin(CL) > 0)
@@ -377,7 +406,7 @@ def _youla(st: _Setup, basis, t_start: float) -> MultiobjectiveDesign:
     # θ is the design: the objective is delivered at its exact norm when the solver's
     # level falls short of it (the stated accuracy covers the difference)
     target = max(sol.level, obj.norm) if stable else sol.level
-    obj = replace(obj, bound=target, satisfied=stable)
+    obj = replace(obj, bound=target, satisfied=stable and math.isfinite(obj.norm))
     cons = tuple(check_channel(CL, ch, "constraint", s.bound)
                  for ch, s in zip(st.user_chans[1:], st.specs[1:], strict=True))
     reg = None if st.region is None else check_region(st.region, CL)
@@ -385,20 +414,14 @@ def _youla(st: _Setup, basis, t_start: float) -> MultiobjectiveDesign:
     info = {"method": "youla-kyp", "basis": repr(basis), "n_functions": basis.n_functions,
             "theta": sol.theta.tolist(), "channel_states": list(sol.states),
             "realization_error_bounds": list(sol.error_bounds), "stage1": dict(sol.stats),
-            "conservative": False, "note": youla_route.NOTE,
-            "total_time": time.perf_counter() - t_start}
+            "constraint_levels": list(levels), "conservative": False,
+            "note": youla_route.NOTE, "total_time": time.perf_counter() - t_start}
     design = None if Pc is None else Design.from_controller(
         "multiobjective-youla", Pc, st.nmeas, st.ncon, K, gamma_opt=sol.level,
         gamma_opt_accuracy=accuracy, gamma_target=target, info=dict(info), verification=v)
     out = MultiobjectiveDesign("youla", st.P, st.nmeas, st.ncon, K, CL, stable, sol.level,
                                accuracy, target, obj, cons, reg, design, info)
-    if not out.verified:
-        raise VerificationError(f"method='youla': {_failure(out)}", status="not_verified",
-                                details={"optimum": sol.level},
-                                hint="youla_program='grid' refines every bound to its exact "
-                                     "norm (a bound no controller meets strictly, e.g. "
-                                     "‖T‖∞ ≤ 1 under integral action, defeats the LMIs)")
-    return out
+    return out, sol
 
 
 def _attempts(conditioning: str, backoff: float) -> list[tuple[int, str, float]]:

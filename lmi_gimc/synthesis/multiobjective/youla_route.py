@@ -169,6 +169,18 @@ def _h2_bound(r: ChannelRealization, theta, level):
     return cons
 
 
+def _feedthrough_free(theta: np.ndarray, reals: list[ChannelRealization]) -> np.ndarray:
+    """``θ`` projected onto ``D(θ) = 0`` of the H2 channels ``reals`` (the solver meets the
+    equality only to its tolerance, and the H2 norm is infinite off it)."""
+    rows = [(r.D0.ravel(), r.Dk.reshape(r.Dk.shape[0], -1).T) for r in reals
+            if np.any(r.D0) or np.any(r.Dk)]
+    if not rows:
+        return theta
+    d0 = np.concatenate([d for d, _ in rows])
+    Dm = np.vstack([m for _, m in rows])
+    return theta - np.linalg.pinv(Dm) @ (d0 + Dm @ theta)
+
+
 @dataclass(frozen=True)
 class YoulaSolution:
     """The basis coefficients ``theta (N+1,)``, the objective level and solver figures."""
@@ -196,6 +208,8 @@ def solve_youla(b: PlantBlocks, chans: list[ChannelBlocks], bounds: list, basis:
                  else _bounded_real(r, theta, level))
     problem = cp.Problem(cp.Minimize(gamma), cons)
     stats = solve_cvxpy(problem, solver, options, "multiobjective (youla)")
-    return YoulaSolution(np.asarray(theta.value, dtype=float), float(gamma.value), stats,
+    theta_v = _feedthrough_free(np.asarray(theta.value, dtype=float), [
+        r for ch, r in zip(chans, reals, strict=True) if isinstance(ch.spec, H2)])
+    return YoulaSolution(theta_v, float(gamma.value), stats,
                          tuple(r.A.shape[0] for r in reals),
                          tuple(r.error_bound for r in reals))
