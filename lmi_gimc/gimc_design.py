@@ -17,7 +17,7 @@ import difflib
 import functools
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 from importlib import import_module
 from typing import Any, NamedTuple
@@ -50,7 +50,7 @@ from .synthesis.youla import (
     PeakControl,
     StepEnvelope,
 )
-from .systems import as_statespace, frequency_response, poles
+from .systems import analysis_grid, as_statespace, frequency_response, poles
 
 __all__ = ["design_gimc", "GimcDesign", "ProblemPlant", "problem_plant", "gimc_form",
            "synthesis_function", "synthesize_problem", "youla_specs_from_problem",
@@ -444,9 +444,14 @@ class GimcDesign:
     form: str
     design: Design
     Q: ct.StateSpace
-    omega: np.ndarray = field(default_factory=lambda: np.logspace(-3, 4, 1400))
+    #: analysis frequencies (rad/s); default :func:`lmi_gimc.systems.analysis_grid`
+    omega: np.ndarray | None = None
     robust: RobustSpec | None = None
     multiobjective: MultiobjectiveDesign | None = None
+
+    def __post_init__(self) -> None:
+        if self.omega is None:
+            self.omega = analysis_grid(self.problem.dt)
 
     # -- loops -----------------------------------------------------------------------------
     @cached_property
@@ -503,7 +508,10 @@ class GimcDesign:
         there).
         """
         w = np.asarray(REJECTION_FREQUENCIES, dtype=float)
-        return dict(zip(REJECTION_FREQUENCIES, self._improvement(w).tolist(), strict=True))
+        imp = self._improvement(w)
+        if self.problem.dt:  # at or above the Nyquist frequency a response repeats itself
+            imp = np.where(w < math.pi / self.problem.dt, imp, np.nan)
+        return dict(zip(REJECTION_FREQUENCIES, imp.tolist(), strict=True))
 
     def _improvement(self, w):
         # I − G_N Q M̃ = M̃^{-1} (I − Ñ Q) M̃ from the responses of the factors (finite at

@@ -10,7 +10,7 @@ the exports treat them alike. Numerics only: no printing, no files.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
 
@@ -38,7 +38,7 @@ from .gimc_design import (
 from .problem import Problem
 from .simulate import TimeResponse, simulate
 from .synthesis import Design
-from .systems import as_statespace, statespace
+from .systems import analysis_grid, as_statespace, statespace
 
 __all__ = ["design_problem", "MixedSensitivityDesign", "FeedbackLoop"]
 
@@ -78,7 +78,12 @@ class MixedSensitivityDesign:
     problem: Problem
     method: str
     design: Design
-    omega: np.ndarray = field(default_factory=lambda: np.logspace(-3, 4, 1400))
+    #: analysis frequencies (rad/s); default :func:`lmi_gimc.systems.analysis_grid`
+    omega: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.omega is None:
+            self.omega = analysis_grid(self.problem.dt)
 
     @property
     def kind(self) -> str:

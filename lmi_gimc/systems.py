@@ -14,6 +14,7 @@ Conventions used throughout the library
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import control as ct
@@ -31,6 +32,7 @@ __all__ = [
     "lft",
     "frequency_response",
     "poles",
+    "analysis_grid",
     "is_stable",
     "stability_margin",
     "balance_plant",
@@ -311,6 +313,13 @@ def frequency_response(sys, omega) -> np.ndarray:
     M = s[:, None, None] * np.eye(n)[None] - A[None]
     X = np.linalg.solve(M, np.broadcast_to(B.astype(complex), (len(omega),) + B.shape))
     return C[None] @ X + D[None]
+
+
+def analysis_grid(dt: float = 0.0, n: int = 1400) -> np.ndarray:
+    """The default analysis frequencies: 1e-3 … 1e4 rad/s, ending below the Nyquist
+    frequency ``π/dt`` in discrete time (above it a response repeats itself)."""
+    top = 4.0 if not dt else min(4.0, math.log10(0.999 * math.pi / float(dt)))
+    return np.logspace(-3, top, n)
 
 
 def poles(sys) -> np.ndarray:

@@ -420,3 +420,28 @@ def test_marginal_central_check_keeps_a_genuine_slow_pole():
                       None, form="closed")
     d = lg.hinfsyn(P, 1, 1, method="youla")
     assert d.verified and d.info["central_regularization"] == 0.0
+
+
+def test_discrete_problem_analysis_stays_below_nyquist():
+    """A discrete GIMC problem (dt = 0.5 s: Nyquist 6.28 rad/s) is analysed below the
+    Nyquist frequency: the default grid ends there, the largest improvement is found
+    below it, and the rejection at 10 rad/s (above it) is null."""
+    dt = 0.5
+
+    def tf(sys):
+        t = ct.tf(ct.c2d(ct.ss(sys), dt, method="tustin"))
+        return {"num": np.ravel(t.num[0][0]).tolist(), "den": np.ravel(t.den[0][0]).tolist(),
+                "dt": dt}
+
+    p = lg.problem_from_dict({"plant": tf(G_SISO), "K0": tf(ct.tf([-0.5, -0.1], [1.0, 0.0])),
+                              "W1": tf(ct.tf([0.5, 0.1], [1.0, 1e-3])),
+                              "W2": tf(ct.tf([0.1], [1.0])),
+                              "scenario": {"horizon": 40.0, "n_points": 81,
+                                           "disturbance_time": 20.0}})
+    g = lg.design_gimc(p, "lmi")
+    nyquist = np.pi / dt
+    assert g.omega[-1] < nyquist and g.max_rejection_improvement[1] < nyquist
+    s = g.summary()
+    assert s["rejection_improvement_db"]["10.0"] is None
+    assert s["rejection_improvement_db"]["1.0"] is not None
+    assert g.design.verified and g.loop.is_stable()
