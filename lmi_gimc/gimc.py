@@ -63,7 +63,8 @@ def gimc_closed_loop(G, G_N, K0, Q=None, *, k0_coprime: bool = False) -> ct.Stat
     plain loop with K0 alone. The realisation keeps the states of G, K0, the internal model
     G_N (an observer for an unstable G_N, :func:`lmi_gimc.coprime.left_coprime`) and Q, so
     its eigenvalues decide *internal* stability of the implementation. ``k0_coprime``
-    implements K0 from its coprime factors, ``Ṽ u = Ũ e − Q f`` (`lmi_gimc.coprime.k0_injection`).
+    implements K0 from its coprime factors, ``Ṽ u = Ũ e − Q f``
+    (:func:`lmi_gimc.coprime.k0_injection`).
     """
     Gs, Ns, Ks = (as_statespace(X, name=nm) for X, nm in ((G, "G"), (G_N, "G_N"), (K0, "K0")))
     ny, nu = Ns.noutputs, Ns.ninputs
@@ -144,7 +145,8 @@ def _check_well_posed(Dq, Dm, Dk, Dg) -> None:
 def _q_on_raw_residual(Q, ny: int, nu: int, H: np.ndarray, k0=None):
     """The matrices of ``Q`` fed by the raw residual ``r`` (``f = H r``, see
     :mod:`lmi_gimc.coprime`), its output ``v`` entering as ``H_K^{-1} v`` when K0 is
-    implemented from its factors ``k0`` (`lmi_gimc.coprime.k0_injection`); a zero Q for ``None``."""
+    implemented from its factors ``k0`` (:func:`lmi_gimc.coprime.k0_injection`); a zero Q
+    for ``None``."""
     if Q is None:
         return np.zeros((0, 0)), np.zeros((0, ny)), np.zeros((nu, 0)), np.zeros((nu, ny))
     Qs = as_statespace(Q, name="Q")
