@@ -375,8 +375,9 @@ def _youla(st: _Setup, basis, t_start: float) -> MultiobjectiveDesign:
     youla_route.check_plant(b, basis)
     youla_route.check_basis(basis, st.region, 0)
     levels = [s.bound for s in st.specs[1:]]
+    reals = [youla_route.channel_realization(b, ch, basis) for ch in st.user_chans]
     for _ in range(YOULA_RETIGHTEN + 1):
-        out, sol = _youla_once(st, b, basis, levels, t_start)
+        out, sol = _youla_once(st, b, basis, levels, reals, t_start)
         misses = [(k, c.norm / c.spec.bound) for k, c in enumerate(out.constraints)
                   if not c.satisfied and out.stable and math.isfinite(c.norm)]
         if out.verified or not misses or max(m for _, m in misses) > 1.1:
@@ -394,11 +395,12 @@ def _youla(st: _Setup, basis, t_start: float) -> MultiobjectiveDesign:
     return out
 
 
-def _youla_once(st: _Setup, b, basis, levels: list, t_start: float):
-    """One solve of the Youla route at constraint levels ``levels``: the verified
-    :class:`MultiobjectiveDesign` (constraints judged against the user's bounds) and the
-    solution."""
-    sol = youla_route.solve_youla(b, st.user_chans, levels, basis, st.solver, st.options)
+def _youla_once(st: _Setup, b, basis, levels: list, reals: list, t_start: float):
+    """One solve of the Youla route at constraint levels ``levels`` over the channel
+    realisations ``reals``: the verified :class:`MultiobjectiveDesign` (constraints judged
+    against the user's bounds) and the solution."""
+    sol = youla_route.solve_youla(b, st.user_chans, levels, basis, st.solver, st.options,
+                                  reals)
     K = basis.realize(sol.theta)
     CL = lft(st.P, K, st.nmeas, st.ncon)
     stable = bool(stability_margin(CL) > 0)

@@ -193,15 +193,18 @@ class YoulaSolution:
 
 
 def solve_youla(b: PlantBlocks, chans: list[ChannelBlocks], bounds: list, basis: Basis,
-                solver: str, options: dict) -> YoulaSolution:
+                solver: str, options: dict,
+                reals: list[ChannelRealization] | None = None) -> YoulaSolution:
     """Minimise the H∞ or H2 norm of ``chans[0]`` subject to ``‖T_c‖ ≤ bounds[c]``
     (c ≥ 1; H∞ by the bounded-real LMI, H2 by the Gramian cone of :func:`_h2_bound`).
+    ``reals``: the channels' :func:`channel_realization`, when the caller has them.
 
     Raises InfeasibleError / SolverError from the solver.
     """
     theta = cp.Variable(basis.n_functions)
     gamma = cp.Variable()
-    reals = [channel_realization(b, ch, basis) for ch in chans]
+    if reals is None:
+        reals = [channel_realization(b, ch, basis) for ch in chans]
     cons = []
     for ch, r, level in zip(chans, reals, [gamma] + list(bounds), strict=True):
         cons += (_h2_bound(r, theta, level) if isinstance(ch.spec, H2)
