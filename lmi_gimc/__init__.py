@@ -67,7 +67,15 @@ from .synthesis import (
     verify_controller,
 )
 from .synthesis.h2 import h2_norm, h2syn
-from .synthesis.multiobjective import H2, Hinf, MultiobjectiveDesign, Region, multiobjective
+from .synthesis.multiobjective import (
+    H2,
+    FixedGain,
+    Hinf,
+    MultiobjectiveDesign,
+    Region,
+    channel_fixed_gain,
+    multiobjective,
+)
 from .synthesis.youla import (
     DCGain,
     HighFrequencyGain,
@@ -158,5 +166,7 @@ __all__ = [
     "H2",
     "Region",
     "MultiobjectiveDesign",
+    "channel_fixed_gain",
+    "FixedGain",
     "RobustSpec",
 ]

@@ -33,7 +33,7 @@ import numpy as np
 
 from .bases import Laguerre
 from .coprime import left_coprime
-from .errors import OptionError, ProblemError
+from .errors import AssumptionError, InfeasibleError, OptionError, ProblemError
 from .formulation import gimc_plant
 from .problem import Problem
 from .synthesis.multiobjective import Hinf, MultiobjectiveDesign, Region, multiobjective
@@ -165,13 +165,30 @@ def robust_plant(problem: Problem, form: str, spec: RobustSpec):
     return (_stack(P, Pc, extra, ny) if extra else P), rows
 
 
-def _constraints(spec: RobustSpec, rows: dict) -> list:
+def _constraints(spec: RobustSpec, rows: dict) -> list[tuple[str, Hinf]]:
+    """``(key, channel)`` of each active constraint, in the order given to the design."""
     out = []
     if spec.robust_stability:
-        out.append(Hinf(z=rows["robust_stability"], bound=1.0))
+        out.append(("robust_stability", Hinf(z=rows["robust_stability"], bound=1.0)))
     if spec.control_bound is not None:
-        out.append(Hinf(z=rows["control"], bound=spec.control_bound))
+        out.append(("control_bound", Hinf(z=rows["control"], bound=spec.control_bound)))
     return out
+
+
+#: the constrained map of each key, as the messages name it
+_MAPS = {"robust_stability": "‖W_Δ T‖∞", "control_bound": "‖T_ud‖∞"}
+
+
+def _named(err, keys: list[str], method: str):
+    """The structural refusal of :func:`lmi_gimc.multiobjective` in the problem's terms."""
+    key = keys[err.constraint]
+    what = (f"{key}: {_MAPS[key]} = {err.gain:.9g} at {err.point} for every Q (Q has no "
+            "effect there: K0's integral action or the plant's roll-off fix it)")
+    if isinstance(err, InfeasibleError):
+        return InfeasibleError(f"{what}, above the bound", status="infeasible",
+                               hint=f"a {key} above that value")
+    return AssumptionError(f"{what}: the bound can only be met with equality, which the "
+                           f"strict LMIs of method {method!r} exclude; use method 'youla'")
 
 
 def default_laguerre(problem: Problem, spec: RobustSpec) -> Laguerre:
@@ -222,6 +239,12 @@ def design_robust(problem: Problem, method: str, form: str, spec: RobustSpec,
         options.setdefault("youla_program", problem.design["youla_program"])
     if method == "youla" and options.get("basis") is None:
         options["basis"] = default_laguerre(problem, spec)
-    return multiobjective(P, problem.ny, problem.nu, minimize=Hinf(z=rows["objective"]),
-                          constraints=_constraints(spec, rows), region=region,
-                          method=method, **options)
+    named = _constraints(spec, rows)
+    try:
+        return multiobjective(P, problem.ny, problem.nu, minimize=Hinf(z=rows["objective"]),
+                              constraints=[c for _, c in named], region=region,
+                              method=method, **options)
+    except (AssumptionError, InfeasibleError) as err:
+        if getattr(err, "constraint", None) is None:
+            raise
+        raise _named(err, [k for k, _ in named], method) from err

@@ -127,12 +127,39 @@ def test_stacked_plant_channels_are_the_loop_maps():
 
 
 def test_lmi_route_on_the_seed_robust_file():
-    """The SGC route (one common Lyapunov matrix) does not meet ‖T‖∞ ≤ 1 on the seed:
-    T(0) = 1 for every Q (K0 integrates), so the bound leaves no strictly feasible
-    point and the common Lyapunov matrix adds its conservatism; the failure is a
-    library error naming the constraint, never an unverified Q."""
-    with pytest.raises(lg.SolverError, match="Hinf|infeasible|solver"):
-        lg.design_gimc(lg.load_problem(ROBUST), "lmi")
+    """The SGC route cannot meet ‖T‖∞ ≤ 1 on the seed: T(0) = 1 for every Q (K0
+    integrates, so Q's path S0 G_N vanishes at s = 0), and its strict LMIs exclude the
+    equality. It says so at once, naming the key, in both forms."""
+    for form in ("open", "closed"):
+        with pytest.raises(lg.AssumptionError, match=r"robust_stability: .* = 1 at s = 0 "
+                                                     r"for every Q.*method 'youla'"):
+            lg.design_gimc(lg.load_problem(ROBUST), "lmi", form=form)
+
+
+def test_seed_fixed_gains_of_the_constrained_maps():
+    """T(0) = 1 and T_ud(0) = −1/G_N(0) = −1/9 whatever Q (S0(0) = 0, S0 K0 → 1/G_N):
+    the fixed gains of the stacked rows, checked on loops with two different Qs."""
+    p = lg.load_problem(SEED)
+    P, rows = robust_plant(p, "open", RobustSpec(True, 5.0, None))
+    fT = lg.channel_fixed_gain(P, 1, 1, lg.Hinf(z=rows["robust_stability"]))
+    fu = lg.channel_fixed_gain(P, 1, 1, lg.Hinf(z=rows["control"]))
+    assert (fT.point, fu.point) == ("s = 0", "s = 0")
+    assert fT.gain == pytest.approx(1.0, rel=1e-12)
+    assert fu.gain == pytest.approx(1 / 9, rel=1e-12)
+    for Q in (ct.ss(ct.tf([2.0, 3.0], [1.0, 4.0, 5.0])), ct.ss(ct.tf([-7.0], [0.1, 1.0]))):
+        loop = lg.GimcLoop(lg.systems.as_statespace(p.plant), lg.systems.as_statespace(p.K0), Q)
+        w = [1e-7]
+        assert abs(lg.frequency_response(loop.complementary_sensitivity(), w)[0, 0, 0]) \
+            == pytest.approx(fT.gain, rel=1e-6)
+        assert abs(lg.frequency_response(loop.maps()["ud"], w)[0, 0, 0]) \
+            == pytest.approx(fu.gain, rel=1e-6)
+
+
+@pytest.mark.parametrize("method", ["lmi", "youla"])
+def test_control_bound_below_its_dc_value_is_infeasible(method):
+    with pytest.raises(lg.InfeasibleError, match=r"control_bound: ‖T_ud‖∞ = 0\.111111111 "
+                                                 r"at s = 0 for every Q"):
+        lg.design_gimc(lg.load_problem(SEED), method, control_bound=0.1)
 
 
 def test_lmi_route_with_a_control_bound():

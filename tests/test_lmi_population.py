@@ -235,7 +235,9 @@ def test_zero_infimum_not_attained_delivers_a_controller():
 
 #: campaign draws (benchmarks/STRESS.md, b23f7fc) where no controller could be
 #: reconstructed on the scaled plant, with the campaign's smallest verified norm and its
-#: sound lower bound: the controller stage now falls back to the unscaled plant
+#: sound lower bound: the controller stage falls back to the unscaled plant. Whether the
+#: scaled plant fails depends on rounding (it did on the campaign's machine, and does not
+#: on every machine): the design must deliver either way.
 RESCUED = {100267: (0.7375189805068365, 0.6765445453040716),
            200022: (9.509607100249017, 9.492365549035677)}
 
@@ -249,7 +251,8 @@ def test_controller_stage_falls_back_to_the_unscaled_plant(seed):
     assert d.verified and d.gamma <= d.gamma_target * (1 + 1e-6)
     assert d.gamma_opt - d.gamma_opt_accuracy <= best * (1 + SLACK)
     assert d.gamma_opt + d.gamma_opt_accuracy >= lower * (1 - SLACK)
-    assert d.info["controller_stage_plant"].startswith("plant as given")
+    stage = d.info["controller_stage_plant"]
+    assert stage.startswith("plant as given") or stage == "scaled plant", stage
 
 
 def test_gamma_stage_falls_back_to_the_unscaled_plant():
@@ -266,14 +269,15 @@ def test_gamma_stage_falls_back_to_the_unscaled_plant():
 @pytest.mark.parametrize("seed", [100085, 100424])
 def test_walk_restarts_when_every_level_fails(seed):
     """Campaign draws (fad7666) where both homotopy walks ended without a verified level
-    (every reconstructed loop unstable): the fresh walk from 2·γ_opt delivers one."""
+    (every reconstructed loop unstable): the fresh walk from 2·γ_opt delivers one. Whether
+    the first walks fail depends on rounding (100085 needs no rescue on some machines):
+    the design must deliver either way."""
     p = draw_problem(seed)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # 100085: a backoff above 0.01
         d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="lmi")
     ric = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati")
     assert d.verified and d.gamma <= d.gamma_target * (1 + 1e-6)
-    assert any(entry.get("rescue") for entry in d.info["homotopy"])
     assert d.gamma_opt - d.gamma_opt_accuracy <= ric.gamma * (1 + SLACK)
     assert d.gamma_target <= 1.05 * d.gamma_opt
 

@@ -24,7 +24,7 @@ import scipy.linalg as sla
 from conftest import seed_plant
 
 import lmi_gimc as lg
-from lmi_gimc.population import draw_population
+from lmi_gimc.population import draw_population, draw_problem
 from lmi_gimc.synthesis.multiobjective import h2_norm
 
 # --------------------------------------------------------------------------------------
@@ -483,3 +483,79 @@ def test_youla_route_h2_objective_with_an_active_hinf_bound():
         assert d.verified
         (c,) = d.constraints
         assert c.norm <= factor * free * (1 + 1e-6)
+
+
+# --------------------------------------------------------------------------------------
+# controller-independent gains of a channel (lg.channel_fixed_gain)
+# --------------------------------------------------------------------------------------
+
+
+def _at(sys, point: str, rows) -> float:
+    """σ_max of ``sys[rows, :]`` at a boundary point, from its realisation."""
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    if point == "s = inf":
+        return float(np.linalg.norm(D[rows], 2))
+    s0 = {"s = 0": 0.0, "z = 1": 1.0, "z = -1": -1.0}[point]
+    H = C[rows] @ np.linalg.solve(s0 * np.eye(A.shape[0]) - A, B) + D[rows]
+    return float(np.linalg.norm(H, 2))
+
+
+def test_fixed_gains_hold_for_delivered_controllers_and_survive_tustin():
+    """On a population: where a channel has a controller-independent gain, the Riccati
+    controller's closed loop has exactly that gain there (1e-8), γ_opt is not below it,
+    and the Tustin discretisation has the same gain at z = -1 (s = ∞ maps there)."""
+    checked = tustin = 0
+    for p in draw_population(16, 3):
+        P = p.plant
+        if p.features["time"] != "ct" or not p.regular:
+            continue
+        nz = P.noutputs - p.nmeas
+        d = lg.hinfsyn(P, p.nmeas, p.ncon, method="riccati")
+        CL = lg.lft(P, d.controller, p.nmeas, p.ncon)
+        Pd = ct.c2d(P, 0.01, "tustin")
+        for i in range(nz):
+            fg = lg.channel_fixed_gain(P, p.nmeas, p.ncon, lg.Hinf(z=[i]))
+            if fg is None:
+                continue
+            assert _at(CL, fg.point, [i]) == pytest.approx(fg.gain, rel=1e-8, abs=1e-12)
+            assert d.gamma_opt >= fg.gain * (1 - 1e-9), p.name
+            checked += 1
+            if fg.point == "s = inf":
+                fd = lg.channel_fixed_gain(Pd, p.nmeas, p.ncon, lg.Hinf(z=[i]))
+                assert fd is not None and fd.point == "z = -1", p.name
+                assert fd.gain == pytest.approx(fg.gain, rel=1e-8)
+                tustin += 1
+    assert checked >= 8 and tustin >= 8
+
+
+def test_constraint_below_its_fixed_gain_is_infeasible_for_both_routes():
+    """``S(∞) = 1`` for every controller of a strictly proper plant: ‖W1 S‖∞ ≥ |W1(∞)|.
+    A bound below that is refused before any solve, by both routes; at the gain itself
+    the SGC route refuses (its strict LMIs cannot meet it) and names the cause."""
+    P = lg.mixed_sensitivity_plant(ct.tf([1.0], [1.0, 2.0, 1.0]),
+                                   ct.tf([0.5, 1.0], [1.0, 1e-3]), ct.tf([0.1], [1.0]), None)
+    fg = lg.channel_fixed_gain(P, 1, 1, lg.Hinf(z=[0]))
+    assert fg.point == "s = inf" and fg.gain == pytest.approx(0.5, rel=1e-12)
+    for method in ("lmi", "youla"):
+        with pytest.raises(lg.InfeasibleError, match=r"constraints\[0\].*gain 0\.5 at s = inf"):
+            lg.multiobjective(P, 1, 1, minimize=lg.Hinf(z=[1]), method=method,
+                              constraints=[lg.Hinf(z=[0], bound=0.45)])
+    with pytest.raises(lg.AssumptionError, match="only be met with equality"):
+        lg.multiobjective(P, 1, 1, minimize=lg.Hinf(z=[1]), method="lmi",
+                          constraints=[lg.Hinf(z=[0], bound=0.5)])
+
+
+def test_feedforward_failure_falls_back_to_the_full_lmis():
+    """Draw 200006 (1×1 non-minimum-phase, W1's pole at −1.9e-6): the reduced
+    feedforward LMIs can end at a controller that does not stabilise (closed-loop pole
+    at +0.12 on one machine). The design then solves the full SGC LMIs and says so."""
+    p = draw_problem(200006)
+    P = p.plant
+    nz = P.noutputs - p.nmeas
+    g = lg.multiobjective(P, p.nmeas, p.ncon, minimize=lg.Hinf()).optimum
+    d = lg.multiobjective(P, p.nmeas, p.ncon, minimize=lg.Hinf(z=[0]),
+                          constraints=[lg.Hinf(z=list(range(1, nz)), bound=2 * g)])
+    _assert_verified(d)
+    if "feedforward_failure" in d.info:
+        assert d.info["formulation"] == "full"
+        assert "verif" in d.info["feedforward_failure"]

@@ -380,7 +380,10 @@ def test_norm_below_sees_a_peak_next_to_zero_on_an_ill_conditioned_loop():
     """The Riccati loops of population draw 100142 (3x3, ZOH, cond A = 2.8e17 after the
     bilinear map): the central controllers at these levels give loop norms just above
     them, peaking at ω = 4.2e-7 next to 0 in the bilinear coordinates, where the pencil
-    at γ resolves no crossing. The bound test must not say "below" there."""
+    at γ resolves no crossing. The bound test must not say "below" a value the loop
+    attains. The reference is the loop's own z-domain response on a dense grid (it agrees
+    with a 40-digit evaluation to 2e-11 there): on this loop hinf_norm itself is
+    accurate only to ~3e-7 (cond(I − A) = 1.9e14), which is within its 1e-6 below."""
     import warnings
 
     import lmi_gimc as lg
@@ -396,6 +399,9 @@ def test_norm_below_sees_a_peak_next_to_zero_on_an_ill_conditioned_loop():
             except lg.VerificationError:
                 continue  # its norm is above the level: nothing to decide here
         CL = lg.lft(p.plant, K, p.nmeas, p.ncon)
+        grid = np.concatenate([[0.0], np.logspace(-9, np.log10(np.pi / CL.dt), 4000)])
+        ref = max(np.linalg.norm(h, 2) for h in lg.frequency_response(CL, grid))
         norm = hinf_norm(CL)
-        holds, attained = hinf_norm_below(CL, norm * (1 - 1e-7))
-        assert not holds and attained >= norm * (1 - 1e-7)
+        assert ref * (1 - 1e-9) <= norm <= ref * (1 + 1e-6)
+        holds, attained = hinf_norm_below(CL, ref * (1 - 1e-7))
+        assert not holds and attained >= ref * (1 - 1e-7)

@@ -28,6 +28,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..systems import as_statespace, is_continuous, is_stable, lft, ss_matrices, statespace
+from .care import solve_care
 
 __all__ = ["Certificate", "CertificateCheck", "BoundedRealCertificate",
            "bounded_real_certificate", "RESIDUAL_TOL"]
@@ -148,11 +149,28 @@ def bounded_real_certificate(K, closed_loop, gamma: float, norm: float,
                                       f"level {gamma:.6g}")
         return BoundedRealCertificate(out)
     A, B, C, D = ss_matrices(closed_loop)
-    solve = sla.solve_continuous_are if is_continuous(closed_loop) else sla.solve_discrete_are
+    continuous = is_continuous(closed_loop)
+    solve = sla.solve_continuous_are if continuous else sla.solve_discrete_are
     try:
         X = solve(A, B, C.T @ C, D.T @ D - g_r**2 * np.eye(B.shape[1]), s=C.T @ D,
                   balanced=True)
-        out["bounded_real_X"] = 0.5 * (X + X.T)
     except (np.linalg.LinAlgError, ValueError) as err:
-        out["bounded_real_reason"] = f"the bounded-real Riccati equation failed: {err}"
+        X = _deflated_solution(A, B, C, D, g_r) if continuous else None
+        if X is None:
+            out["bounded_real_reason"] = f"the bounded-real Riccati equation failed: {err}"
+    if X is not None:
+        out["bounded_real_X"] = 0.5 * (X + X.T)
     return BoundedRealCertificate(out)
+
+
+def _deflated_solution(A, B, C, D, g_r: float) -> np.ndarray | None:
+    """The continuous bounded-real equation by :func:`lmi_gimc.synthesis.care.solve_care`
+    (deflation and symplectic scaling: stiff loops whose Hamiltonian scipy's ordered Schur
+    form cannot split), written ``ÃᵀX + XÃ + X B R⁻¹ Bᵀ X + Cᵀ(I + D R⁻¹ Dᵀ)C = 0`` with
+    ``Ã = A + B R⁻¹ DᵀC``; None when it has no stabilising solution either."""
+    R = g_r**2 * np.eye(B.shape[1]) - D.T @ D
+    Ri = np.linalg.inv(R)
+    Q = C.T @ (np.eye(C.shape[0]) + D @ Ri @ D.T) @ C
+    sol = solve_care(A + B @ Ri @ D.T @ C, B @ Ri @ B.T, 0.5 * (Q + Q.T),
+                     q_scale=float(np.linalg.norm(C, 2)) ** 2)
+    return sol.X

@@ -13,8 +13,8 @@ from __future__ import annotations
 from .design import METHODS, multiobjective
 from .regions import Region
 from .result import ChannelResult, MultiobjectiveDesign, RegionCheck
-from .specs import H2, Hinf
+from .specs import H2, FixedGain, Hinf, channel_fixed_gain
 from .verification import h2_norm
 
 __all__ = ["multiobjective", "METHODS", "Hinf", "H2", "Region", "ChannelResult",
-           "RegionCheck", "MultiobjectiveDesign", "h2_norm"]
+           "RegionCheck", "MultiobjectiveDesign", "h2_norm", "FixedGain", "channel_fixed_gain"]

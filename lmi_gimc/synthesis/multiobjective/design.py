@@ -9,7 +9,13 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import OptionError, SolverError, VerificationError
+from ...errors import (
+    AssumptionError,
+    InfeasibleError,
+    OptionError,
+    SolverError,
+    VerificationError,
+)
 from ...systems import (
     PlantBlocks,
     balance_io,
@@ -32,7 +38,7 @@ from .recovery import (
 )
 from .regions import Region, region_lmis, region_violation
 from .result import ChannelResult, MultiobjectiveDesign
-from .specs import H2, ChannelBlocks, Hinf, channel_blocks, subplant
+from .specs import H2, ChannelBlocks, Hinf, channel_blocks, fixed_gain, subplant
 from .verification import NORM_RTOL, check_channel, check_region
 
 __all__ = ["multiobjective", "METHODS"]
@@ -200,8 +206,10 @@ def _setup(P, nmeas, ncon, minimize, constraints, region, method, backoff, solve
     parts = [] if region is None else region_lmis(region, b.dt)
     bs, D22s, su, sy = _scaled(b, scale)
     form = _form(bs, region, formulation)
-    return _Setup(P, int(nmeas), int(ncon), specs, user_chans, region, parts, name, opts,
-                  form, bs, D22s, su, sy)
+    st = _Setup(P, int(nmeas), int(ncon), specs, user_chans, region, parts, name, opts,
+                form, bs, D22s, su, sy)
+    check_fixed_gains(st, method)
+    return st
 
 
 def _objective(st: _Setup, K, CL, target: float):
@@ -273,10 +281,8 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
     region : Region, optional
         Every closed-loop pole (plant and controller states) inside it.
     method : {"lmi", "youla"}
-        ``"lmi"``: Scherer–Gahinet–Chilali state-space LMIs with a common Lyapunov
-        matrix: the result is conservative (see :class:`MultiobjectiveDesign`).
-        ``"youla"``: Q over ``basis``, exact over it (``youla_program``; ``backoff``,
-        ``scale`` and the options of the SGC passes do not apply).
+        ``"lmi"``: Scherer–Gahinet–Chilali LMIs, one common Lyapunov matrix (conservative).
+        ``"youla"``: Q over ``basis``, exact over it (the SGC options do not apply).
     backoff : float, default 0.01
         The controller is designed at ``(1 + backoff)·optimum``. If it cannot be built or
         does not verify, other coordinates, the other ``conditioning``, then
@@ -286,18 +292,17 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
         An installed cvxpy SDP solver (default Clarabel) and its options.
     scale : bool, default True
         Balance states and the u/y scalings before building the LMIs (undone in K).
-    strictness : float, default 1e-8
-        Margin of the controller-stage LMIs, relative to ``max(1, optimum level)``.
-    kappa_max : float, default 10
-        Cap on the conditioning variable the controller stage maximises.
+    strictness, kappa_max, max_passes, pass_rtol
+        SGC numerics: the controller-stage LMI margin (relative to ``max(1, optimum)``),
+        the cap on its conditioning variable, the rescaling passes of the optimum
+        (:mod:`.passes`) and their relative stopping rule.
     formulation : {"auto", "full", "feedforward"}
-        ``"auto"``: the reduced disturbance-feedforward LMIs when they apply (module
-        docstring of :mod:`.sgc`), else the full SGC variables.
+        ``"auto"``: the reduced disturbance-feedforward LMIs when they apply (:mod:`.sgc`),
+        else — or when they give no verified controller (``info["feedforward_failure"]``)
+        — the full SGC variables.
     conditioning : {"kappa", "none"}
         Controller stage: maximise ``κ`` with ``eig(XY) ≥ κ²`` (full) or ``Y ⪰ κI``
         (feedforward), or solve for a feasible point only.
-    max_passes, pass_rtol
-        Rescaling passes of the optimum (:mod:`.passes`) and their relative stopping rule.
     basis : lmi_gimc.bases.Basis
         The controller's basis for ``method="youla"`` (its poles are the controller's).
     youla_program, youla_options
@@ -318,7 +323,10 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
         A bad argument (named).
     InfeasibleError
         No controller meets the constraints with a common Lyapunov matrix (the exact
-        problem may still be feasible).
+        problem may still be feasible), or a bound is below a gain that no controller
+        changes (:func:`check_fixed_gains`).
+    AssumptionError
+        ``method="lmi"``: a bound equals such a gain (strict LMIs cannot meet it).
     SolverError, VerificationError
         The solver failed, or no controller built verifies.
     """
@@ -327,9 +335,52 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
                 solver_options, scale, formulation)
     if method == "youla":
         return _youla_route(st, basis, youla_program, youla_options, t_start)
-    return _sgc(st, conditioning=conditioning, backoff=backoff, strictness=strictness,
-                kappa_max=kappa_max, max_passes=max_passes, pass_rtol=pass_rtol,
-                t_start=t_start)
+    return _sgc_route(st, formulation, dict(
+        conditioning=conditioning, backoff=backoff, strictness=strictness,
+        kappa_max=kappa_max, max_passes=max_passes, pass_rtol=pass_rtol, t_start=t_start))
+
+
+def _sgc_route(st: _Setup, formulation: str, options: dict) -> MultiobjectiveDesign:
+    """:func:`_sgc` in the chosen formulation; an automatic feedforward choice that gives
+    no verified controller is followed by the full LMIs."""
+    if st.form == "full" or formulation == "feedforward":
+        return _sgc(st, **options)
+    try:
+        return _sgc(st, **options)
+    except InfeasibleError:
+        raise  # the feedforward LMIs are necessary: the full ones are infeasible too
+    except SolverError as err:
+        out = _sgc(replace(st, form="full"), **options)
+        out.info["feedforward_failure"] = str(err)
+        return out
+
+
+def check_fixed_gains(st: _Setup, method: str) -> None:
+    """Refuse an H∞ bound that the channel's controller-independent gain
+    (:func:`.specs.fixed_gain`) exceeds, and, for ``method="lmi"``, one it meets only with
+    equality: the strict LMIs of the SGC route then have no solution.
+
+    The error carries ``constraint`` (the index into ``constraints``), ``gain`` and ``point``.
+    """
+    b = partition(st.P, st.nmeas, st.ncon)
+    for k, (ch, spec) in enumerate(zip(st.user_chans[1:], st.specs[1:], strict=True)):
+        fg = fixed_gain(b, ch) if isinstance(spec, Hinf) else None
+        if fg is None or fg.gain < spec.bound * (1 - NORM_RTOL):
+            continue
+        what = (f"constraints[{k}]: {spec.label} has gain {fg.gain:.9g} at {fg.point} for "
+                f"every stabilising controller ({fg.vanishing} vanishes there)")
+        if fg.gain > spec.bound * (1 + NORM_RTOL):
+            err = InfeasibleError(f"{what}, above its bound {spec.bound:g}",
+                                  status="infeasible", hint="a bound above that gain")
+        elif method == "lmi":
+            err = AssumptionError(
+                f"{what}: its bound {spec.bound:g} can only be met with equality, which the "
+                "strict LMIs of method 'lmi' exclude; method 'youla' meets it to its "
+                "tolerance, or raise the bound")
+        else:
+            continue
+        err.constraint, err.gain, err.point = k, fg.gain, fg.point
+        raise err
 
 
 def _sgc(st, *, conditioning, backoff, strictness, kappa_max, max_passes, pass_rtol,

@@ -14,10 +14,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import OptionError
-from ...systems import PlantBlocks, as_statespace, ss_matrices, statespace
+from ...systems import PlantBlocks, as_statespace, partition, ss_matrices, statespace
 
 __all__ = ["Hinf", "H2", "Spec", "ChannelBlocks", "channel_blocks", "channel_map",
-           "subplant"]
+           "subplant", "FixedGain", "fixed_gain", "channel_fixed_gain", "VANISH_RTOL"]
+
+#: a block counts as vanishing at a point when its largest singular value there is below
+#: this fraction of its largest one over the plant's frequency range
+VANISH_RTOL = 1e-9
 
 
 def _indices(value, name: str) -> tuple[int, ...] | None:
@@ -169,3 +173,79 @@ def subplant(P, nmeas: int, ncon: int, ch: ChannelBlocks):
     cols = list(ch.w) + list(range(nw, P.ninputs))
     rows = list(ch.z) + list(range(nz, P.noutputs))
     return statespace(A, B[:, cols], C[rows, :], D[np.ix_(rows, cols)], P.dt)
+
+
+@dataclass(frozen=True)
+class FixedGain:
+    """A channel's gain that no stabilising controller changes: ``gain = σ_max(P11(s0))``
+    at the boundary point ``point`` ("s = 0", "s = inf", "z = 1", "z = -1") where the
+    channel's ``P12`` or ``P21`` (``vanishing``) is zero."""
+
+    gain: float
+    point: str
+    vanishing: str
+
+
+def _block(b: PlantBlocks, C, B, D, s) -> np.ndarray | None:
+    """``C (sI − A)⁻¹ B + D`` at ``s`` (``inf``: ``D``); None where A has a pole there."""
+    if s == math.inf:
+        return np.asarray(D, dtype=complex)
+    M = s * np.eye(b.n) - b.A
+    if b.n and np.linalg.cond(M) > 1e12:
+        return None
+    return C @ np.linalg.solve(M, B) + D if b.n else np.asarray(D, dtype=complex)
+
+
+def _typical(b: PlantBlocks, C, B, D) -> float:
+    """Largest singular value of ``C (sI − A)⁻¹ B + D`` on a grid across the plant's poles."""
+    mags = np.abs(np.linalg.eigvals(b.A)) if b.n else np.ones(1)
+    mags = mags[mags > 0] if np.any(mags > 0) else np.ones(1)
+    if b.dt:
+        pts = np.exp(1j * np.linspace(0.01, math.pi - 0.01, 40))
+    else:
+        pts = 1j * np.logspace(np.log10(mags.min()) - 2, np.log10(mags.max()) + 2, 40)
+    vals = [_block(b, C, B, D, s) for s in pts]
+    return max([0.0] + [float(np.linalg.norm(v, 2)) for v in vals if v is not None])
+
+
+def fixed_gain(b: PlantBlocks, ch: ChannelBlocks) -> FixedGain | None:
+    """The largest controller-independent gain of the channel on the stability boundary.
+
+    Where the channel's ``P12`` or ``P21`` vanishes at a boundary point ``s0`` (``s = 0`` or
+    ``∞``; ``z = ±1``), ``T_zw(s0) = P11(s0) + P12 R P21 = P11(s0)`` for every internally
+    stabilising controller (``R = K (I − P22 K)⁻¹`` is then stable, hence finite at
+    ``s0``): ``‖T_zw‖∞ ≥ σ_max(P11(s0))`` whatever the design. None when there is no
+    such point with a nonzero gain.
+    """
+    points = ((1.0, "z = 1"), (-1.0, "z = -1")) if b.dt else ((0.0, "s = 0"),
+                                                               (math.inf, "s = inf"))
+    blocks = {"P12": (ch.C1, b.B2, ch.D12), "P21": (b.C2, ch.B1, ch.D21)}
+    scale = {k: _typical(b, *v) for k, v in blocks.items()}
+    best = None
+    for s0, where in points:
+        p11 = _block(b, ch.C1, ch.B1, ch.D11, s0)
+        if p11 is None:
+            continue
+        for name, (C, B, D) in blocks.items():
+            val = _block(b, C, B, D, s0)
+            if val is None or np.linalg.norm(val, 2) > VANISH_RTOL * scale[name]:
+                continue
+            gain = float(np.linalg.norm(p11, 2))
+            if gain > 0 and (best is None or gain > best.gain):
+                best = FixedGain(gain, where, name)
+    return best
+
+
+def channel_fixed_gain(P, nmeas: int, ncon: int, spec: Spec) -> FixedGain | None:
+    """:func:`fixed_gain` of the channel ``spec`` of the generalized plant ``P``: a lower
+    bound on its closed-loop H∞ norm that holds for every stabilising controller.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> P = ct.ss([[-1.0]], [[0.0, 1.0]], [[1.0], [0.0]], [[1.0, 0.0], [1.0, 0.0]])
+    >>> channel_fixed_gain(P, 1, 1, Hinf()).point     # P21 = 1, P12 = 1/(s+1)
+    's = inf'
+    """
+    b = partition(P, nmeas, ncon)
+    return fixed_gain(b, channel_blocks(spec, b))
