@@ -32,6 +32,7 @@ import numpy as np
 
 from .coprime import left_coprime
 from .errors import LmiGimcError
+from .gimc import feedback_loop
 from .norms import hinf_norm
 from .systems import as_statespace, is_continuous, is_stable, lft, ss_matrices, statespace
 
@@ -248,6 +249,15 @@ class DiscreteImplementation:
         Where that peak is, rad/s.
     stable : bool
         Stability of the discrete closed loop.
+    loop_controller : control.StateSpace or None
+        GIMC: the whole controller sampled the same way, ``u = C_d [r; y]`` (K0, the
+        internal model — for an unstable G_N the observer of its coprime factors — and
+        Q; :func:`lmi_gimc.gimc.gimc_controller`): what a digital implementation runs.
+    loop_stable : bool or None
+        GIMC: internal stability of ``loop_controller`` on the ZOH-sampled G_N.
+    tracking_deviation : float or None
+        GIMC: ``‖T_yr − T_yr,PI‖∞`` of the sampled loops (K0 alone sampled the same way);
+        GIMC keeps the reference response, up to the sampling of its internal model.
     """
 
     name: str
@@ -260,6 +270,9 @@ class DiscreteImplementation:
     gamma_discrete: float
     peak_frequency: float
     stable: bool
+    loop_controller: ct.StateSpace | None = None
+    loop_stable: bool | None = None
+    tracking_deviation: float | None = None
 
     @property
     def loss(self) -> float:
@@ -278,7 +291,9 @@ class DiscreteImplementation:
                 "prewarp": self.prewarp, "gamma_continuous": self.gamma_continuous,
                 "gamma_discrete": clean(self.gamma_discrete), "loss": clean(self.loss),
                 "peak_frequency": clean(self.peak_frequency), "stable": self.stable,
-                "plant_model": "design plant sampled by zero-order hold"}
+                "plant_model": "design plant sampled by zero-order hold",
+                "loop_stable": self.loop_stable,
+                "tracking_deviation": clean(self.tracking_deviation)}
 
 
 def _prewarp(prewarp, design, dt: float) -> float | None:
@@ -326,20 +341,53 @@ def discrete_implementation(result, dt: float, *, method: str = "tustin",
     if method not in DISCRETIZATION_METHODS:
         raise LmiGimcError(f"method must be one of {DISCRETIZATION_METHODS}, got {method!r}")
     w0 = _prewarp(prewarp, design, float(dt)) if method == "tustin" else None
-    K = as_statespace(design.controller)
-    with np.errstate(all="ignore"):
-        Kd = ct.sample_system(K, dt, method="bilinear", prewarp_frequency=w0) \
-            if method == "tustin" else ct.sample_system(K, dt, method="zoh")
-        Pd = ct.sample_system(as_statespace(design.plant), dt, method="zoh")
-    Kd = statespace(*ss_matrices(Kd), float(dt))
-    Pd = statespace(*ss_matrices(Pd), float(dt))
+    Kd = _sample(design.controller, dt, method, w0)
+    Pd = _sample(design.plant, dt, "zoh", None)
     CL = lft(Pd, Kd, design.nmeas, design.ncon)
     gamma, w = hinf_norm(CL, return_frequency=True)
     gimc = result.kind == "gimc"
+    loop = _sampled_gimc_loop(result, dt, method, w0) if gimc else {}
     return DiscreteImplementation(
         name="Q" if gimc else "K", system=-Kd if gimc else Kd, controller=Kd, dt=float(dt),
         method=method, prewarp=w0, gamma_continuous=float(design.gamma),
-        gamma_discrete=float(gamma), peak_frequency=float(w), stable=bool(is_stable(CL)))
+        gamma_discrete=float(gamma), peak_frequency=float(w), stable=bool(is_stable(CL)),
+        **loop)
+
+
+def _sample(sys, dt: float, method: str, w0: float | None) -> ct.StateSpace:
+    """``sys`` sampled by Tustin (prewarped at ``w0``) or ZOH, as a StateSpace."""
+    sys = as_statespace(sys)
+    with np.errstate(all="ignore"):
+        out = ct.sample_system(sys, dt, method="bilinear", prewarp_frequency=w0) \
+            if method == "tustin" else ct.sample_system(sys, dt, method="zoh")
+    return statespace(*ss_matrices(out), float(dt))
+
+
+def _sampled_gimc_loop(result, dt: float, method: str, w0: float | None) -> dict:
+    """The whole GIMC controller and K0 alone, sampled, on the ZOH-sampled G_N:
+    ``loop_controller``, ``loop_stable`` and ``tracking_deviation``."""
+    Gd = _sample(result.problem.plant, dt, "zoh", None)
+    Cd = _sample(result.loop.controller(), dt, method, w0)
+    K0d = _sample(result.problem.K0, dt, method, w0)
+    ny = Gd.noutputs
+    Cpi = statespace(*(np.asarray(m) for m in (K0d.A, np.hstack([K0d.B, -K0d.B]), K0d.C,
+                                                np.hstack([K0d.D, -K0d.D]))), float(dt))
+    loop, pi = feedback_loop(Gd, Cd), feedback_loop(Gd, Cpi)
+    stable = bool(is_stable(loop))
+    dev = math.inf
+    if stable and is_stable(pi):
+        dev = float(hinf_norm(statespace(
+            *_difference(loop, pi, ny), float(dt))))
+    return {"loop_controller": Cd, "loop_stable": stable, "tracking_deviation": dev}
+
+
+def _difference(a, b, ny: int):
+    """Realisation of ``a[:ny] − b[:ny]`` (the ``y`` outputs of two loops, same input)."""
+    Aa, Ba, Ca, Da = ss_matrices(a)
+    Ab, Bb, Cb, Db = ss_matrices(b)
+    A = np.block([[Aa, np.zeros((Aa.shape[0], Ab.shape[0]))],
+                  [np.zeros((Ab.shape[0], Aa.shape[0])), Ab]])
+    return A, np.vstack([Ba, Bb]), np.hstack([Ca[:ny], -Cb[:ny]]), Da[:ny] - Db[:ny]
 
 
 # --------------------------------------------------------------------------------------
@@ -377,6 +425,8 @@ def export_design(result, directory, *, discrete: DiscreteImplementation | None 
             systems.update(V=k0.M, U=k0.N)
     if discrete is not None:
         systems[f"{discrete.name}_discrete"] = discrete.system
+        if discrete.loop_controller is not None:  # u = C_d [r; y], the whole GIMC controller
+            systems["controller_discrete"] = discrete.loop_controller
     written = [save_controller(sys, out / f"{name}{suffix}")
                for name, sys in systems.items() for suffix in CONTROLLER_SUFFIXES]
     d = result.design

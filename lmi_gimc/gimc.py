@@ -44,6 +44,8 @@ from .systems import (
 __all__ = [
     "GimcLoop",
     "gimc_closed_loop",
+    "gimc_controller",
+    "feedback_loop",
     "robust_stability",
     "RobustStability",
     "disturbance_rejection_db",
@@ -131,6 +133,45 @@ def gimc_closed_loop(G, G_N, K0, Q=None, *, k0_coprime: bool = False) -> ct.Stat
     return statespace(A, B, C, D, Ns.dt)
 
 
+def gimc_controller(G_N, K0, Q=None, *, k0_coprime: bool = False) -> ct.StateSpace:
+    """The GIMC controller as one system: inputs ``[r (ny); y (ny)]``, output ``u (nu)``.
+
+    Its states are K0's, the internal model's (the observer of an unstable G_N) and Q's,
+    as in :func:`gimc_closed_loop`, which gives it on the static plant ``G = 0`` (then
+    ``y = d``).
+    """
+    Ns = as_statespace(G_N, name="G_N")
+    ny, nu = Ns.noutputs, Ns.ninputs
+    zero = statespace(np.zeros((0, 0)), np.zeros((0, nu)), np.zeros((ny, 0)),
+                      np.zeros((ny, nu)), Ns.dt)
+    CL = gimc_closed_loop(zero, Ns, K0, Q, k0_coprime=k0_coprime)
+    return statespace(CL.A, np.asarray(CL.B)[:, :2 * ny], np.asarray(CL.C)[ny:ny + nu],
+                      np.asarray(CL.D)[ny:ny + nu, :2 * ny], Ns.dt)
+
+
+def feedback_loop(G, C) -> ct.StateSpace:
+    """Plant ``G`` (u → y) under the two-input controller ``C`` (``u = C [r; y]``): inputs
+    ``r``, outputs ``[y; u]``, states ``[x_G; x_C]``. Raises LinearSystemError for an
+    algebraic loop with ``I − D_Cy D_G`` singular."""
+    Ag, Bg, Cg, Dg = ss_matrices(as_statespace(G, name="G"))
+    Ac, Bc, Cc, Dc = ss_matrices(as_statespace(C, name="C"))
+    ny = Cg.shape[0]
+    Bcr, Bcy, Dcr, Dcy = Bc[:, :ny], Bc[:, ny:], Dc[:, :ny], Dc[:, ny:]
+    E = np.eye(Dcy.shape[0]) - Dcy @ Dg
+    if np.linalg.cond(E) > 1e12:
+        raise SystemError_("ill-posed loop: I - D_C D_G is singular")
+    # u = Ux x + Ur r, y = Cg xg + Dg u
+    Ux = np.linalg.solve(E, np.hstack([Dcy @ Cg, Cc]))
+    Ur = np.linalg.solve(E, Dcr)
+    Yx = np.hstack([Cg, np.zeros((ny, Ac.shape[0]))]) + Dg @ Ux
+    A = np.block([[Ag, np.zeros((Ag.shape[0], Ac.shape[0]))],
+                  [Bcy @ Cg, Ac]])
+    A = A + np.vstack([Bg @ Ux, Bcy @ Dg @ Ux])
+    B = np.vstack([Bg @ Ur, Bcr + Bcy @ Dg @ Ur])
+    return statespace(A, B, np.vstack([Yx, Ux]), np.vstack([Dg @ Ur, Ur]),
+                      as_statespace(G).dt)
+
+
 def _check_well_posed(Dq, Dm, Dk, Dg) -> None:
     """Refuse a singular algebraic loop. Its matrix is invertible iff its Schur complement
     is; judged against the size of its terms (a large feedthrough of Q alone does not make
@@ -192,6 +233,10 @@ class GimcLoop:
     def is_stable(self, G=None) -> bool:
         """Internal stability of the implementation on plant G (default nominal)."""
         return is_stable(self.closed_loop(G))
+
+    def controller(self) -> ct.StateSpace:
+        """The whole controller, ``u = C [r; y]`` (:func:`gimc_controller`)."""
+        return gimc_controller(self.G_N, self.K0, self.Q, k0_coprime=self.k0_coprime)
 
     def complementary_sensitivity(self) -> ct.StateSpace:
         """Nominal ``T = S0 G_N (K0 + Q M̃)`` (``Ṽ^{-1} Q M̃`` with ``k0_coprime``): the map

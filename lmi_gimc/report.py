@@ -136,9 +136,16 @@ def _discrete_line(di: DiscreteImplementation) -> str:
     if not di.stable:
         return (f"  {di.name} discrete ({how}, T = {di.dt:g} s): the sampled closed loop is "
                 "UNSTABLE")
-    return (f"  {di.name} discrete ({how}, T = {di.dt:g} s): exact sampled-loop norm "
+    line = (f"  {di.name} discrete ({how}, T = {di.dt:g} s): exact sampled-loop norm "
             f"{di.gamma_discrete:.6g}, loss {100 * di.loss:+.3g} % against "
             f"{di.gamma_continuous:.6g} [stable, design plant sampled by ZOH]")
+    if di.loop_stable is None:
+        return line
+    if not di.loop_stable:
+        return line + ("\n  whole GIMC controller sampled the same way, on G_N sampled by "
+                       "ZOH: the loop is UNSTABLE")
+    return line + ("\n  whole GIMC controller sampled the same way, on G_N sampled by ZOH: "
+                   f"stable, ‖T_yr − T_yr,PI‖∞ = {di.tracking_deviation:.3g}")
 
 
 def format_summary(result, discrete: DiscreteImplementation | None = None) -> str:

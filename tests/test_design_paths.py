@@ -50,13 +50,17 @@ def test_every_problem_file_gives_one_design_on_every_path(path, method):
     problem = lg.load_problem(path)
     if robust_spec(problem).active:
         # a constrained [design] table that this method does not meet on the seed (lmi:
-        # the SGC route fails on ||T|| <= 1; riccati takes no constraints): the same
-        # library error on every path
+        # its strict LMIs cannot meet ||T|| <= 1, an AssumptionError, "not applicable";
+        # riccati takes no constraints): the same library error on every path
         with pytest.raises(lg.LmiGimcError) as exc:
             lg.design_problem(problem, method)
         row, swept = three_paths_rows(problem, method)
-        assert row.status == swept["status"] == "failed"
-        assert row.reason == swept["reason"] and type(exc.value).__name__ in row.reason
+        expected = "not applicable" if method == "lmi" else "failed"
+        assert row.status == swept["status"] == expected
+        assert row.reason == swept["reason"]
+        # a failure names its error type; a refusal is the error's own message
+        assert (type(exc.value).__name__ in row.reason if expected == "failed"
+                else row.reason == str(exc.value))
         return
     if method == "riccati" and not regular(problem):
         # a singular problem: the same refusal on every path

@@ -9,6 +9,7 @@ the DC gain a ZOH keeps, and a dense evaluation of the sampled loop on the unit 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -30,6 +31,7 @@ from lmi_gimc.export import (
     save_controller,
     statespace_to_dict,
 )
+from lmi_gimc.report import format_summary
 
 ROOT = Path(__file__).resolve().parents[1]
 SEED = ROOT / "problems" / "hydraulic_actuator.toml"
@@ -221,3 +223,62 @@ def test_non_finite_systems_are_not_exported(tmp_path):
     with pytest.raises(LmiGimcError, match="NaN or infinite"):
         statespace_to_dict(ct.ss([[np.nan]], [[1.0]], [[1.0]], [[0.0]]))
     assert not list(tmp_path.iterdir())
+
+
+# --------------------------------------------------------------------------------------
+# the whole GIMC controller, sampled, on the sampled plant
+# --------------------------------------------------------------------------------------
+UNSTABLE = ROOT / "problems" / "unstable_nmp_gimc.toml"
+
+
+def _loop_poles(Gd, Cd) -> np.ndarray:
+    """Poles of ZOH(G) under u = C_d [r; y] at r = 0, by python-control's feedback
+    (positive: u = C_y y), independently of lmi_gimc.gimc.feedback_loop."""
+    Cy = ct.ss(Cd.A, np.asarray(Cd.B)[:, Gd.noutputs:], Cd.C, np.asarray(Cd.D)[:, Gd.noutputs:],
+               Cd.dt)
+    return ct.poles(ct.feedback(Gd, Cy, sign=+1))
+
+
+@pytest.mark.parametrize("path, method, k0_factors", [
+    (SEED, "lmi", "identity"), (UNSTABLE, "riccati", "identity"),
+    (UNSTABLE, "riccati", "coprime")])
+def test_gimc_controller_closes_the_loop_it_came_from(path, method, k0_factors):
+    """u = C [r; y] (K0, internal model or observer, Q) on G_N gives GimcLoop's r → [y; u]."""
+    p = lg.load_problem(path)
+    if k0_factors == "coprime":
+        p = dataclasses.replace(p, design={**p.design, "k0_factors": "coprime",
+                                           "form": "closed"})
+    g = lg.design_gimc(p, method)
+    C = g.loop.controller()
+    L = lg.gimc.feedback_loop(lg.systems.as_statespace(p.plant), C)
+    w = np.logspace(-2, 3, 30)
+    got = lg.frequency_response(L, w)[:, :, 0]
+    ref = lg.frequency_response(g.loop.closed_loop(), w)[:, :2, 0]
+    np.testing.assert_allclose(got, ref, rtol=1e-8, atol=1e-10 * np.abs(ref).max())
+
+
+def test_sampled_gimc_loop_of_an_unstable_plant():
+    """The observer, K0 and Q sampled together (Tustin) on ZOH(G_N): stable (poles by
+    python-control), and the reference response deviates from the sampled PI loop's only
+    by the sampling of the internal model: O(dt)."""
+    g = lg.design_gimc(lg.load_problem(UNSTABLE), "riccati")
+    devs = []
+    for dt in (1e-2, 1e-3):
+        di = discrete_implementation(g, dt)
+        Gd = ct.sample_system(lg.systems.as_statespace(g.problem.plant), dt, method="zoh")
+        assert di.loop_stable and np.max(np.abs(_loop_poles(Gd, di.loop_controller))) < 1
+        devs.append(di.tracking_deviation)
+    assert devs[1] < 0.2 * devs[0] and devs[1] < 5e-3
+
+
+def test_sampled_gimc_loop_catches_what_the_q_check_cannot():
+    """The singular seed's Q (poles to ~1e4 rad/s) under ZOH at 1 ms: Q on the sampled
+    Q-design plant is stable, but the implemented loop is not (python-control's poles
+    agree), and the summary says so."""
+    g = lg.design_gimc(lg.load_problem(SEED), "lmi")
+    di = discrete_implementation(g, 1e-3, method="zoh")
+    Gd = ct.sample_system(lg.systems.as_statespace(g.problem.plant), 1e-3, method="zoh")
+    assert di.stable and di.loop_stable is False
+    assert np.max(np.abs(_loop_poles(Gd, di.loop_controller))) > 1
+    assert "the loop is UNSTABLE" in format_summary(g, di)
+    assert di.to_dict()["loop_stable"] is False and di.to_dict()["tracking_deviation"] == "inf"

@@ -167,10 +167,16 @@ def _deflated_solution(A, B, C, D, g_r: float) -> np.ndarray | None:
     """The continuous bounded-real equation by :func:`lmi_gimc.synthesis.care.solve_care`
     (deflation and symplectic scaling: stiff loops whose Hamiltonian scipy's ordered Schur
     form cannot split), written ``ÃᵀX + XÃ + X B R⁻¹ Bᵀ X + Cᵀ(I + D R⁻¹ Dᵀ)C = 0`` with
-    ``Ã = A + B R⁻¹ DᵀC``; None when it has no stabilising solution either."""
+    ``Ã = A + B R⁻¹ DᵀC``; None when it has no stabilising solution either, or ``γ_r`` is
+    not finite."""
+    if not math.isfinite(g_r):
+        return None
     R = g_r**2 * np.eye(B.shape[1]) - D.T @ D
-    Ri = np.linalg.inv(R)
-    Q = C.T @ (np.eye(C.shape[0]) + D @ Ri @ D.T) @ C
-    sol = solve_care(A + B @ Ri @ D.T @ C, B @ Ri @ B.T, 0.5 * (Q + Q.T),
-                     q_scale=float(np.linalg.norm(C, 2)) ** 2)
+    try:
+        Ri = np.linalg.inv(R)
+        Q = C.T @ (np.eye(C.shape[0]) + D @ Ri @ D.T) @ C
+        sol = solve_care(A + B @ Ri @ D.T @ C, B @ Ri @ B.T, 0.5 * (Q + Q.T),
+                         q_scale=float(np.linalg.norm(C, 2)) ** 2)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
     return sol.X
