@@ -32,7 +32,7 @@ import numpy as np
 
 from .coprime import left_coprime
 from .errors import LmiGimcError
-from .gimc import feedback_loop
+from .gimc import connect_gimc, feedback_loop, gimc_blocks, sampled_residual_generator
 from .norms import hinf_norm
 from .systems import as_statespace, is_continuous, is_stable, lft, ss_matrices, statespace
 
@@ -250,14 +250,16 @@ class DiscreteImplementation:
     stable : bool
         Stability of the discrete closed loop.
     loop_controller : control.StateSpace or None
-        GIMC: the whole controller sampled the same way, ``u = C_d [r; y]`` (K0, the
-        internal model — for an unstable G_N the observer of its coprime factors — and
-        Q; :func:`lmi_gimc.gimc.gimc_controller`): what a digital implementation runs.
+        GIMC: the whole digital controller, ``u = C_d [r; y]``: the residual generator
+        of the ZOH-sampled G_N (its internal model, or for an unstable G_N the observer of
+        its coprime factors), K0 and Q sampled by ``method``, connected
+        (:func:`lmi_gimc.gimc.gimc_blocks`, :func:`lmi_gimc.gimc.connect_gimc`).
     loop_stable : bool or None
         GIMC: internal stability of ``loop_controller`` on the ZOH-sampled G_N.
     tracking_deviation : float or None
-        GIMC: ``‖T_yr − T_yr,PI‖∞`` of the sampled loops (K0 alone sampled the same way);
-        GIMC keeps the reference response, up to the sampling of its internal model.
+        GIMC: ``‖T_yr − T_yr,PI‖∞`` of the sampled loops (K0 alone sampled by ``method``;
+        ``inf`` if the GIMC loop is unstable, None if the PI loop is): the residual of the
+        nominal sampled plant is zero, so this is rounding.
     """
 
     name: str
@@ -364,20 +366,26 @@ def _sample(sys, dt: float, method: str, w0: float | None) -> ct.StateSpace:
 
 
 def _sampled_gimc_loop(result, dt: float, method: str, w0: float | None) -> dict:
-    """The whole GIMC controller and K0 alone, sampled, on the ZOH-sampled G_N:
-    ``loop_controller``, ``loop_stable`` and ``tracking_deviation``."""
-    Gd = _sample(result.problem.plant, dt, "zoh", None)
-    Cd = _sample(result.loop.controller(), dt, method, w0)
-    K0d = _sample(result.problem.K0, dt, method, w0)
-    ny = Gd.noutputs
-    Cpi = statespace(*(np.asarray(m) for m in (K0d.A, np.hstack([K0d.B, -K0d.B]), K0d.C,
-                                                np.hstack([K0d.D, -K0d.D]))), float(dt))
+    """The GIMC controller's blocks sampled as an implementation samples them — the
+    residual generator of the ZOH-sampled plant
+    (:func:`lmi_gimc.gimc.sampled_residual_generator`), the K0 side and Q by ``method`` —
+    and connected, on the ZOH-sampled G_N beside K0 alone (sampled by
+    ``method``): ``loop_controller``, ``loop_stable`` and ``tracking_deviation`` (None
+    when the sampled PI loop is unstable)."""
+    p = result.problem
+    _, K, Q = gimc_blocks(p.plant, p.K0, result.Q, k0_coprime=p.k0_coprime)
+    Cd = connect_gimc(sampled_residual_generator(p.plant, dt), _sample(K, dt, method, w0),
+                      _sample(Q, dt, method, w0))
+    Gd = _sample(p.plant, dt, "zoh", None)
+    K0d = _sample(p.K0, dt, method, w0)
+    Cpi = statespace(K0d.A, np.hstack([K0d.B, -K0d.B]), K0d.C, np.hstack([K0d.D, -K0d.D]),
+                     float(dt))
     loop, pi = feedback_loop(Gd, Cd), feedback_loop(Gd, Cpi)
     stable = bool(is_stable(loop))
-    dev = math.inf
-    if stable and is_stable(pi):
-        dev = float(hinf_norm(statespace(
-            *_difference(loop, pi, ny), float(dt))))
+    dev = None
+    if is_stable(pi):
+        dev = float(hinf_norm(statespace(*_difference(loop, pi, Gd.noutputs), float(dt)))) \
+            if stable else math.inf
     return {"loop_controller": Cd, "loop_stable": stable, "tracking_deviation": dev}
 
 
@@ -398,8 +406,10 @@ _CONVENTIONS = {
             "problem file; for an unstable G_N, f = M y − N u with the coprime factors in "
             "M and N; with [design] k0_factors = 'coprime', V u = U (r − y) − Q f with "
             "K0's factors in V and U); K is the H∞ controller of the Q-design plant, v = K f, so "
-            "Q = −K. Each file holds x' = A x + B in, out = C x + D in (x[k+1] in "
-            "discrete time).",
+            "Q = −K. controller_discrete (with --dt) is the whole digital controller, "
+            "u = C [r; y], inputs r then y (the residual generator of the ZOH-sampled "
+            "plant, K0 and Q sampled by the chosen method). Each file holds "
+            "x' = A x + B in, out = C x + D in (x[k+1] in discrete time).",
     "mixed_sensitivity": "u = K (r − y): K is an ordinary negative-feedback controller. "
                          "The file holds x' = A x + B e, u = C x + D e (x[k+1] in discrete "
                          "time).",

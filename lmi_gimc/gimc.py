@@ -26,8 +26,9 @@ from dataclasses import dataclass
 
 import control as ct
 import numpy as np
+import scipy.linalg as sla
 
-from .coprime import left_coprime
+from .coprime import k0_injection, left_coprime
 from .errors import SystemError_
 from .norms import hinf_norm
 from .serialize import json_number
@@ -45,6 +46,9 @@ __all__ = [
     "GimcLoop",
     "gimc_closed_loop",
     "gimc_controller",
+    "gimc_blocks",
+    "sampled_residual_generator",
+    "connect_gimc",
     "feedback_loop",
     "robust_stability",
     "RobustStability",
@@ -147,6 +151,87 @@ def gimc_controller(G_N, K0, Q=None, *, k0_coprime: bool = False) -> ct.StateSpa
     CL = gimc_closed_loop(zero, Ns, K0, Q, k0_coprime=k0_coprime)
     return statespace(CL.A, np.asarray(CL.B)[:, :2 * ny], np.asarray(CL.C)[ny:ny + nu],
                       np.asarray(CL.D)[ny:ny + nu, :2 * ny], Ns.dt)
+
+
+def gimc_blocks(G_N, K0, Q, *, k0_coprime: bool = False):
+    """The GIMC controller's three blocks ``(R, K, Q)``, as an implementation runs them.
+
+    ``R``: the residual generator, inputs ``[u; y]``, output ``f`` (``y − G_N u``; for an
+    unstable G_N the observer ``x̂' = A x̂ + B u − L r``, ``f = H r``,
+    ``r = y − C x̂ − D u``). ``K``: the K0 side, inputs ``[e; v]``, output ``u``
+    (``u = K0 e + v``; with ``k0_coprime`` the injection of
+    :func:`lmi_gimc.coprime.k0_injection`). ``Q``: ``f → Q f``, and ``v = −Q f``.
+    :func:`connect_gimc` closes them.
+    """
+    Ns, Ks = as_statespace(G_N, name="G_N"), as_statespace(K0, name="K0")
+    fac = left_coprime(Ns)
+    R = _residual_generator(*ss_matrices(Ns), fac.L, fac.H, Ns.dt)
+    Ak, Bk, Ck, Dk = ss_matrices(Ks)
+    nu = Ck.shape[0]
+    Uv, Xv = k0_injection(Ks) if k0_coprime else (np.eye(nu), np.zeros((Ak.shape[0], nu)))
+    K = statespace(Ak, np.hstack([Bk, Xv]), Ck, np.hstack([Dk, Uv]), Ks.dt)
+    return R, K, as_statespace(Q, name="Q")
+
+
+def _residual_generator(A, B, C, D, L, H, dt) -> ct.StateSpace:
+    """``x̂⁺ = A x̂ + B u − L r``, ``r = y − C x̂ − D u``, ``f = H r``: inputs ``[u; y]``."""
+    return statespace(A + L @ C, np.hstack([B + L @ D, -L]), -H @ C,
+                      np.hstack([-H @ D, H]), dt)
+
+
+def sampled_residual_generator(G_N, dt: float) -> ct.StateSpace:
+    """The residual generator of :func:`gimc_blocks` for the ZOH-sampled G_N.
+
+    The model and the observer's injection are sampled together, ``(A, [B, L])`` by a
+    zero-order hold (``A_d = e^{A T}``, ``[B_d, L_d] = ∫₀ᵀ e^{A s} ds [B, L]``): the
+    estimation error then obeys ``e⁺ = (A_d + L_d C) e`` at the samples, so the residual
+    of the nominal ZOH-sampled plant is zero exactly (for a stable G_N, ``L = 0`` and this
+    is ZOH(G_N) itself). Raises LinearSystemError if ``A_d + L_d C`` is not stable (``T``
+    too long for the continuous observer gain).
+    """
+    Ns = as_statespace(G_N, name="G_N")
+    fac = left_coprime(Ns)
+    A, B, C, D = ss_matrices(Ns)
+    n, nu = A.shape[0], B.shape[1]
+    M = np.zeros((n + nu + fac.L.shape[1], n + nu + fac.L.shape[1]))
+    M[:n, :n], M[:n, n:] = A, np.hstack([B, fac.L])
+    E = sla.expm(M * float(dt))
+    Ad, Bd, Ld = E[:n, :n], E[:n, n:n + nu], E[:n, n + nu:]
+    R = _residual_generator(Ad, Bd, C, D, Ld, fac.H, float(dt))
+    if n and np.max(np.abs(np.linalg.eigvals(Ad + Ld @ C))) >= 1:
+        raise SystemError_(f"the sampled observer of G_N is unstable at T = {dt:g} s")
+    return R
+
+
+def connect_gimc(R, K, Q) -> ct.StateSpace:
+    """The controller of the blocks of :func:`gimc_blocks` (any time base, the same for
+    the three): inputs ``[r; y]``, output ``u``, states ``[x_K; x_R; x_Q]``.
+
+    Solves ``u = K [r − y; v]``, ``f = R [u; y]``, ``v = −Q f`` for ``u``; raises
+    LinearSystemError when that algebraic loop is singular."""
+    (AK, BK, CK, DK), (AR, BR, CR, DR), (AQ, BQ, CQ, DQ) = (ss_matrices(X) for X in (K, R, Q))
+    ny, nu = CR.shape[0], CK.shape[0]
+    BKe, BKv, DKe, DKv = BK[:, :ny], BK[:, ny:], DK[:, :ny], DK[:, ny:]
+    BRu, BRy, DRu, DRy = BR[:, :nu], BR[:, nu:], DR[:, :nu], DR[:, nu:]
+    nk, nr, nq = AK.shape[0], AR.shape[0], AQ.shape[0]
+    E = np.eye(nu) + DKv @ DQ @ DRu
+    if np.linalg.cond(E) > 1e12:
+        raise SystemError_("ill-posed GIMC controller (algebraic loop through Q)")
+    X = np.hstack([CK, -DKv @ DQ @ CR, -DKv @ CQ])
+    Ux = np.linalg.solve(E, X)
+    Ur = np.linalg.solve(E, DKe)
+    Uy = np.linalg.solve(E, -(DKe + DKv @ DQ @ DRy))
+    Fx = np.hstack([np.zeros((ny, nk)), CR, np.zeros((ny, nq))]) + DRu @ Ux
+    Fr, Fy = DRu @ Ur, DRy + DRu @ Uy
+    Vx = np.hstack([np.zeros((nu, nk + nr)), -CQ]) - DQ @ Fx
+    Vr, Vy = -DQ @ Fr, -DQ @ Fy
+    A = np.zeros((nk + nr + nq, nk + nr + nq))
+    A[:nk, :nk], A[nk:nk + nr, nk:nk + nr], A[nk + nr:, nk + nr:] = AK, AR, AQ
+    A += np.vstack([BKv @ Vx, BRu @ Ux, BQ @ Fx])
+    Br = np.vstack([BKe + BKv @ Vr, BRu @ Ur, BQ @ Fr])
+    By = np.vstack([-BKe + BKv @ Vy, BRu @ Uy + BRy, BQ @ Fy])
+    return statespace(A, np.hstack([Br, By]), Ux, np.hstack([Ur, Uy]),
+                      as_statespace(R).dt)
 
 
 def feedback_loop(G, C) -> ct.StateSpace:

@@ -175,20 +175,24 @@ def _constraints(spec: RobustSpec, rows: dict) -> list[tuple[str, Hinf]]:
     return out
 
 
-#: the constrained map of each key, as the messages name it
-_MAPS = {"robust_stability": "‖W_Δ T‖∞", "control_bound": "‖T_ud‖∞"}
+#: the constrained map of each key, as the messages name it, and what relaxes it
+_MAPS = {"robust_stability": ("W_Δ T", "a smaller [uncertainty] bound or weight"),
+         "control_bound": ("T_ud", "a control_bound above that value")}
 
 
-def _named(err, keys: list[str], method: str):
+def _named(err, keys: list[str], bounds: list[float], method: str):
     """The structural refusal of :func:`lmi_gimc.multiobjective` in the problem's terms."""
-    key = keys[err.constraint]
-    what = (f"{key}: {_MAPS[key]} = {err.gain:.9g} at {err.point} for every Q (Q has no "
-            "effect there: K0's integral action or the plant's roll-off fix it)")
+    key, bound = keys[err.constraint], bounds[err.constraint]
+    name, relax = _MAPS[key]
+    what = (f"{key}: |{name}({err.point.split(' = ')[1]})| = {err.gain:.9g} for every Q, "
+            f"so ‖{name}‖∞ ≥ {err.gain:.9g} (Q has no effect at {err.point}: K0's integral "
+            "action or the plant's roll-off fix the gain there)")
     if isinstance(err, InfeasibleError):
-        return InfeasibleError(f"{what}, above the bound", status="infeasible",
-                               hint=f"a {key} above that value")
-    return AssumptionError(f"{what}: the bound can only be met with equality, which the "
-                           f"strict LMIs of method {method!r} exclude; use method 'youla'")
+        return InfeasibleError(f"{what}, above the bound {bound:g}", status="infeasible",
+                               hint=relax)
+    return AssumptionError(f"{what}: the bound {bound:g} can only be met with equality, "
+                           f"which the strict LMIs of method {method!r} exclude; use method "
+                           "'youla'")
 
 
 def default_laguerre(problem: Problem, spec: RobustSpec) -> Laguerre:
@@ -247,4 +251,5 @@ def design_robust(problem: Problem, method: str, form: str, spec: RobustSpec,
     except (AssumptionError, InfeasibleError) as err:
         if getattr(err, "constraint", None) is None:
             raise
-        raise _named(err, [k for k, _ in named], method) from err
+        raise _named(err, [k for k, _ in named], [c.bound for _, c in named],
+                     method) from err

@@ -134,18 +134,21 @@ def _discrete_line(di: DiscreteImplementation) -> str:
     how = "ZOH" if di.method == "zoh" else (
         f"Tustin prewarped at {di.prewarp:.4g} rad/s" if di.prewarp else "Tustin")
     if not di.stable:
-        return (f"  {di.name} discrete ({how}, T = {di.dt:g} s): the sampled closed loop is "
+        line = (f"  {di.name} discrete ({how}, T = {di.dt:g} s): the sampled closed loop is "
                 "UNSTABLE")
-    line = (f"  {di.name} discrete ({how}, T = {di.dt:g} s): exact sampled-loop norm "
-            f"{di.gamma_discrete:.6g}, loss {100 * di.loss:+.3g} % against "
-            f"{di.gamma_continuous:.6g} [stable, design plant sampled by ZOH]")
+    else:
+        line = (f"  {di.name} discrete ({how}, T = {di.dt:g} s): exact sampled-loop norm "
+                f"{di.gamma_discrete:.6g}, loss {100 * di.loss:+.3g} % against "
+                f"{di.gamma_continuous:.6g} [stable, design plant sampled by ZOH]")
     if di.loop_stable is None:
         return line
+    head = ("\n  GIMC controller (residual generator by ZOH, K0 and Q as above) on G_N "
+            "sampled by ZOH: ")
     if not di.loop_stable:
-        return line + ("\n  whole GIMC controller sampled the same way, on G_N sampled by "
-                       "ZOH: the loop is UNSTABLE")
-    return line + ("\n  whole GIMC controller sampled the same way, on G_N sampled by ZOH: "
-                   f"stable, ‖T_yr − T_yr,PI‖∞ = {di.tracking_deviation:.3g}")
+        return line + head + "the loop is UNSTABLE"
+    if di.tracking_deviation is None:
+        return line + head + "stable (the sampled PI loop is unstable: no reference)"
+    return line + head + f"stable, ‖T_yr − T_yr,PI‖∞ = {di.tracking_deviation:.3g}"
 
 
 def format_summary(result, discrete: DiscreteImplementation | None = None) -> str:

@@ -239,46 +239,58 @@ def _loop_poles(Gd, Cd) -> np.ndarray:
     return ct.poles(ct.feedback(Gd, Cy, sign=+1))
 
 
-@pytest.mark.parametrize("path, method, k0_factors", [
-    (SEED, "lmi", "identity"), (UNSTABLE, "riccati", "identity"),
-    (UNSTABLE, "riccati", "coprime")])
-def test_gimc_controller_closes_the_loop_it_came_from(path, method, k0_factors):
-    """u = C [r; y] (K0, internal model or observer, Q) on G_N gives GimcLoop's r → [y; u]."""
+def _design(path, method, k0_factors):
     p = lg.load_problem(path)
     if k0_factors == "coprime":
         p = dataclasses.replace(p, design={**p.design, "k0_factors": "coprime",
                                            "form": "closed"})
-    g = lg.design_gimc(p, method)
+    return lg.design_gimc(p, method)
+
+
+CASES = [(SEED, "lmi", "identity"), (UNSTABLE, "riccati", "identity"),
+         (UNSTABLE, "riccati", "coprime")]
+
+
+@pytest.mark.parametrize("path, method, k0_factors", CASES)
+def test_gimc_controller_closes_the_loop_it_came_from(path, method, k0_factors):
+    """u = C [r; y] (K0, internal model or observer, Q) on G_N gives GimcLoop's r → [y; u];
+    the controller assembled from its three blocks is the same system."""
+    g = _design(path, method, k0_factors)
+    p = g.problem
     C = g.loop.controller()
     L = lg.gimc.feedback_loop(lg.systems.as_statespace(p.plant), C)
     w = np.logspace(-2, 3, 30)
     got = lg.frequency_response(L, w)[:, :, 0]
     ref = lg.frequency_response(g.loop.closed_loop(), w)[:, :2, 0]
     np.testing.assert_allclose(got, ref, rtol=1e-8, atol=1e-10 * np.abs(ref).max())
+    blocks = lg.gimc.connect_gimc(*lg.gimc.gimc_blocks(p.plant, p.K0, g.Q,
+                                                        k0_coprime=p.k0_coprime))
+    a, b = lg.frequency_response(blocks, w), lg.frequency_response(C, w)
+    np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12 * np.abs(b).max())
 
 
-def test_sampled_gimc_loop_of_an_unstable_plant():
-    """The observer, K0 and Q sampled together (Tustin) on ZOH(G_N): stable (poles by
-    python-control), and the reference response deviates from the sampled PI loop's only
-    by the sampling of the internal model: O(dt)."""
-    g = lg.design_gimc(lg.load_problem(UNSTABLE), "riccati")
-    devs = []
-    for dt in (1e-2, 1e-3):
-        di = discrete_implementation(g, dt)
-        Gd = ct.sample_system(lg.systems.as_statespace(g.problem.plant), dt, method="zoh")
-        assert di.loop_stable and np.max(np.abs(_loop_poles(Gd, di.loop_controller))) < 1
-        devs.append(di.tracking_deviation)
-    assert devs[1] < 0.2 * devs[0] and devs[1] < 5e-3
+@pytest.mark.parametrize("dt", [1e-3, 1e-2, 0.1])
+def test_sampled_residual_generator_is_exact_at_the_samples(dt):
+    """On the ZOH-sampled unstable plant, driven by any input sequence from rest, the
+    sampled observer's residual is zero (python-control's own ZOH and simulation)."""
+    G = lg.systems.as_statespace(lg.load_problem(UNSTABLE).plant)
+    Gd = ct.sample_system(G, dt, method="zoh")
+    R = lg.gimc.sampled_residual_generator(G, dt)
+    u = np.random.default_rng(7).standard_normal(int(round(20.0 / dt)))  # 20 s
+    y = ct.forced_response(Gd, U=u).outputs
+    f = ct.forced_response(ct.ss(R.A, R.B, R.C, R.D, dt), U=np.vstack([u, y])).outputs
+    assert np.max(np.abs(f)) <= 1e-9 * np.max(np.abs(y))
+    assert np.max(np.abs(y)) > 100  # e^{0.5 t} grows: the residual is not of a quiet signal
 
 
-def test_sampled_gimc_loop_catches_what_the_q_check_cannot():
-    """The singular seed's Q (poles to ~1e4 rad/s) under ZOH at 1 ms: Q on the sampled
-    Q-design plant is stable, but the implemented loop is not (python-control's poles
-    agree), and the summary says so."""
-    g = lg.design_gimc(lg.load_problem(SEED), "lmi")
-    di = discrete_implementation(g, 1e-3, method="zoh")
-    Gd = ct.sample_system(lg.systems.as_statespace(g.problem.plant), 1e-3, method="zoh")
-    assert di.stable and di.loop_stable is False
-    assert np.max(np.abs(_loop_poles(Gd, di.loop_controller))) > 1
-    assert "the loop is UNSTABLE" in format_summary(g, di)
-    assert di.to_dict()["loop_stable"] is False and di.to_dict()["tracking_deviation"] == "inf"
+@pytest.mark.parametrize("path, method, k0_factors", CASES)
+@pytest.mark.parametrize("dt, how", [(1e-3, "tustin"), (1e-2, "zoh")])
+def test_sampled_gimc_loop_keeps_the_reference_response(path, method, k0_factors, dt, how):
+    """The digital GIMC controller on ZOH(G_N): stable (poles by python-control) and, the
+    nominal residual being zero at the samples, T_yr equal to the sampled PI loop's."""
+    g = _design(path, method, k0_factors)
+    di = discrete_implementation(g, dt, method=how)
+    Gd = ct.sample_system(lg.systems.as_statespace(g.problem.plant), dt, method="zoh")
+    assert di.loop_stable and np.max(np.abs(_loop_poles(Gd, di.loop_controller))) < 1
+    assert di.tracking_deviation <= 1e-6
+    assert "stable, ‖T_yr − T_yr,PI‖∞" in format_summary(g, di)

@@ -131,8 +131,8 @@ def test_lmi_route_on_the_seed_robust_file():
     integrates, so Q's path S0 G_N vanishes at s = 0), and its strict LMIs exclude the
     equality. It says so at once, naming the key, in both forms."""
     for form in ("open", "closed"):
-        with pytest.raises(lg.AssumptionError, match=r"robust_stability: .* = 1 at s = 0 "
-                                                     r"for every Q.*method 'youla'"):
+        with pytest.raises(lg.AssumptionError, match=r"robust_stability: \|W_Δ T\(0\)\| = 1 "
+                                                     r"for every Q.*bound 1 .*method 'youla'"):
             lg.design_gimc(lg.load_problem(ROBUST), "lmi", form=form)
 
 
@@ -157,9 +157,19 @@ def test_seed_fixed_gains_of_the_constrained_maps():
 
 @pytest.mark.parametrize("method", ["lmi", "youla"])
 def test_control_bound_below_its_dc_value_is_infeasible(method):
-    with pytest.raises(lg.InfeasibleError, match=r"control_bound: ‖T_ud‖∞ = 0\.111111111 "
-                                                 r"at s = 0 for every Q"):
+    with pytest.raises(lg.InfeasibleError, match=r"control_bound: \|T_ud\(0\)\| = 0\.111111111 "
+                                                 r"for every Q, so ‖T_ud‖∞ ≥ .* above the "
+                                                 r"bound 0\.1"):
         lg.design_gimc(lg.load_problem(SEED), method, control_bound=0.1)
+
+
+def test_uncertainty_beyond_the_fixed_gain_is_infeasible():
+    """An uncertainty bound of 1.2: |W_Δ T(0)| = 1.2 > 1 for every Q; the hint is the
+    uncertainty, not robust_stability (a switch)."""
+    p = lg.load_problem(SEED).with_params({"uncertainty.bound": 1.2})
+    with pytest.raises(lg.InfeasibleError, match=r"robust_stability: \|W_Δ T\(0\)\| = 1\.2 "
+                                                 r".*above the bound 1.*uncertainty"):
+        lg.design_gimc(p, "youla", robust_stability=True)
 
 
 def test_lmi_route_with_a_control_bound():

@@ -545,10 +545,67 @@ def test_constraint_below_its_fixed_gain_is_infeasible_for_both_routes():
                           constraints=[lg.Hinf(z=[0], bound=0.5)])
 
 
+def test_feedforward_failure_falls_back_to_the_full_lmis_when_forced(monkeypatch):
+    """The reduced LMIs made to fail (a solver failure injected into the SGC route on
+    the feedforward form only): the design solves the full ones, verifies, and says why;
+    an infeasible reduced program is final (its LMIs are necessary for the full ones)."""
+    from lmi_gimc.synthesis.multiobjective import design as mo
+
+    real, calls = mo._sgc, []
+
+    def flaky(st, **kw):
+        calls.append(st.form)
+        if st.form == "feedforward":
+            raise lg.VerificationError("forced", status="not_verified")
+        return real(st, **kw)
+
+    monkeypatch.setattr(mo, "_sgc", flaky)
+    P = lg.mixed_sensitivity_plant(ct.tf([1.0], [1.0, 2.0, 1.0]),
+                                   ct.tf([0.5, 1.0], [1.0, 1e-3]), ct.tf([0.1], [1.0]), None)
+    d = lg.multiobjective(P, 1, 1, minimize=lg.Hinf(z=[1]),
+                          constraints=[lg.Hinf(z=[0], bound=2.0)])
+    _assert_verified(d)
+    assert calls == ["feedforward", "full"] and d.info["formulation"] == "full"
+    assert "forced" in d.info["feedforward_failure"]
+
+    def infeasible(st, **kw):
+        calls.append(st.form)
+        raise lg.InfeasibleError("forced", status="infeasible")
+
+    monkeypatch.setattr(mo, "_sgc", infeasible)
+    calls.clear()
+    with pytest.raises(lg.InfeasibleError):
+        lg.multiobjective(P, 1, 1, minimize=lg.Hinf(z=[1]),
+                          constraints=[lg.Hinf(z=[0], bound=2.0)])
+    assert calls == ["feedforward"]
+
+
+def test_fixed_gain_is_structural_not_small():
+    """A small true feedthrough of G (1e-3) under a slow W1 pole is no structural zero:
+    no fixed gain, and a bound below |W1(∞)| is met (a PI controller reaches 0.4167).
+    ZOH puts the zero of a strictly proper plant near z = −1, not on it: no fixed gain
+    there, however fast the sampling; Tustin puts it on z = −1."""
+    G = ct.tf([1e-3, 1.0 + 1e-3], [1.0, 1.0])
+    P = lg.mixed_sensitivity_plant(G, ct.tf([0.5, 1.0], [1.0, 1e-6]), ct.tf([1e-4], [1.0]),
+                                   None)
+    assert lg.channel_fixed_gain(P, 1, 1, lg.Hinf(z=[0])) is None
+    d = lg.multiobjective(P, 1, 1, minimize=lg.Hinf(z=[1]),
+                          constraints=[lg.Hinf(z=[0], bound=0.49)])
+    _assert_verified(d)
+    Pc = lg.mixed_sensitivity_plant(ct.tf([1.0], [1.0, 2.0, 1.0]),
+                                    ct.tf([0.5, 1.0], [1.0, 1e-3]), ct.tf([0.1], [1.0]), None)
+    for dt in (1e-2, 1e-3, 1e-4):
+        zoh = ct.sample_system(Pc, dt, method="zoh")
+        assert lg.channel_fixed_gain(zoh, 1, 1, lg.Hinf(z=[0])) is None, dt
+        tustin = lg.channel_fixed_gain(ct.sample_system(Pc, dt, method="tustin"), 1, 1,
+                                       lg.Hinf(z=[0]))
+        assert tustin.point == "z = -1" and tustin.gain == pytest.approx(0.5, rel=1e-9)
+
+
 def test_feedforward_failure_falls_back_to_the_full_lmis():
     """Draw 200006 (1×1 non-minimum-phase, W1's pole at −1.9e-6): the reduced
     feedforward LMIs can end at a controller that does not stabilise (closed-loop pole
-    at +0.12 on one machine). The design then solves the full SGC LMIs and says so."""
+    at +0.12 on one machine, not on another): the design verifies either way."""
     p = draw_problem(200006)
     P = p.plant
     nz = P.noutputs - p.nmeas
@@ -556,6 +613,3 @@ def test_feedforward_failure_falls_back_to_the_full_lmis():
     d = lg.multiobjective(P, p.nmeas, p.ncon, minimize=lg.Hinf(z=[0]),
                           constraints=[lg.Hinf(z=list(range(1, nz)), bound=2 * g)])
     _assert_verified(d)
-    if "feedforward_failure" in d.info:
-        assert d.info["formulation"] == "full"
-        assert "verif" in d.info["feedforward_failure"]

@@ -19,9 +19,10 @@ from ...systems import PlantBlocks, as_statespace, partition, ss_matrices, state
 __all__ = ["Hinf", "H2", "Spec", "ChannelBlocks", "channel_blocks", "channel_map",
            "subplant", "FixedGain", "fixed_gain", "channel_fixed_gain", "VANISH_RTOL"]
 
-#: a block counts as vanishing at a point when its largest singular value there is below
-#: this fraction of its largest one over the plant's frequency range
-VANISH_RTOL = 1e-9
+#: a block vanishes at a point when its value there is below this fraction of the terms
+#: it is the sum of (``C (s0 I − A)⁻¹ B`` and ``D``): a cancellation to rounding, a
+#: structural zero, not a zero of the plant near the point
+VANISH_RTOL = 1e-10
 
 
 def _indices(value, name: str) -> tuple[int, ...] | None:
@@ -186,26 +187,23 @@ class FixedGain:
     vanishing: str
 
 
-def _block(b: PlantBlocks, C, B, D, s) -> np.ndarray | None:
-    """``C (sI − A)⁻¹ B + D`` at ``s`` (``inf``: ``D``); None where A has a pole there."""
+def _block(b: PlantBlocks, C, B, D, s):
+    """``(C (sI − A)⁻¹ B + D, size of its terms)`` at ``s``: the size is
+    ``‖|C| |X| + |D|‖`` (elementwise magnitudes, ``X = (sI − A)⁻¹ B``), what the sum
+    would be without cancellation. At ``inf`` the value is ``D``, against
+    ``‖|C| |B|‖/‖A‖``, the dynamics' size where they roll off. None where A has a pole
+    at ``s``."""
+    nrm = np.linalg.norm
     if s == math.inf:
-        return np.asarray(D, dtype=complex)
+        roll = nrm(np.abs(C) @ np.abs(B), 2) / max(nrm(b.A, 2), 1e-300) if b.n else 0.0
+        return np.asarray(D, dtype=complex), roll + nrm(D, 2)
+    if not b.n:
+        return np.asarray(D, dtype=complex), nrm(D, 2)
     M = s * np.eye(b.n) - b.A
-    if b.n and np.linalg.cond(M) > 1e12:
+    if np.linalg.cond(M) > 1e12:
         return None
-    return C @ np.linalg.solve(M, B) + D if b.n else np.asarray(D, dtype=complex)
-
-
-def _typical(b: PlantBlocks, C, B, D) -> float:
-    """Largest singular value of ``C (sI − A)⁻¹ B + D`` on a grid across the plant's poles."""
-    mags = np.abs(np.linalg.eigvals(b.A)) if b.n else np.ones(1)
-    mags = mags[mags > 0] if np.any(mags > 0) else np.ones(1)
-    if b.dt:
-        pts = np.exp(1j * np.linspace(0.01, math.pi - 0.01, 40))
-    else:
-        pts = 1j * np.logspace(np.log10(mags.min()) - 2, np.log10(mags.max()) + 2, 40)
-    vals = [_block(b, C, B, D, s) for s in pts]
-    return max([0.0] + [float(np.linalg.norm(v, 2)) for v in vals if v is not None])
+    X = np.linalg.solve(M, B)
+    return C @ X + D, nrm(np.abs(C) @ np.abs(X) + np.abs(D), 2)
 
 
 def fixed_gain(b: PlantBlocks, ch: ChannelBlocks) -> FixedGain | None:
@@ -220,7 +218,6 @@ def fixed_gain(b: PlantBlocks, ch: ChannelBlocks) -> FixedGain | None:
     points = ((1.0, "z = 1"), (-1.0, "z = -1")) if b.dt else ((0.0, "s = 0"),
                                                                (math.inf, "s = inf"))
     blocks = {"P12": (ch.C1, b.B2, ch.D12), "P21": (b.C2, ch.B1, ch.D21)}
-    scale = {k: _typical(b, *v) for k, v in blocks.items()}
     best = None
     for s0, where in points:
         p11 = _block(b, ch.C1, ch.B1, ch.D11, s0)
@@ -228,9 +225,9 @@ def fixed_gain(b: PlantBlocks, ch: ChannelBlocks) -> FixedGain | None:
             continue
         for name, (C, B, D) in blocks.items():
             val = _block(b, C, B, D, s0)
-            if val is None or np.linalg.norm(val, 2) > VANISH_RTOL * scale[name]:
+            if val is None or np.linalg.norm(val[0], 2) > VANISH_RTOL * val[1]:
                 continue
-            gain = float(np.linalg.norm(p11, 2))
+            gain = float(np.linalg.norm(p11[0], 2))
             if gain > 0 and (best is None or gain > best.gain):
                 best = FixedGain(gain, where, name)
     return best
