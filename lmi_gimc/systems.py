@@ -310,9 +310,31 @@ def frequency_response(sys, omega) -> np.ndarray:
         s = np.exp(1j * omega * dt)
     if n == 0:
         return np.broadcast_to(D.astype(complex), (len(omega),) + D.shape).copy()
+    if n >= SCHUR_MIN_STATES and len(omega) >= 2 * n:
+        return _schur_response(A, B, C, D, s)
     M = s[:, None, None] * np.eye(n)[None] - A[None]
     X = np.linalg.solve(M, np.broadcast_to(B.astype(complex), (len(omega),) + B.shape))
     return C[None] @ X + D[None]
+
+
+#: from this many states (and twice as many frequencies) :func:`frequency_response`
+#: evaluates on the complex Schur form: O(n³) once and O(n²) per frequency, against
+#: O(n³) per frequency for a batched dense solve
+SCHUR_MIN_STATES = 16
+
+
+def _schur_response(A, B, C, D, s: np.ndarray) -> np.ndarray:
+    """``C (sI − A)⁻¹ B + D`` at the points ``s`` from ``A = U T U*`` (complex Schur, T
+    upper triangular): ``(sI − T) Y = U* B`` by back substitution, vectorised over the
+    points (a triangular solve is backward stable, as the dense one), then ``C U Y + D``."""
+    T, U = sla.schur(A, output="complex")
+    n = T.shape[0]
+    W = U.conj().T @ B
+    Y = np.empty((s.size, n, B.shape[1]), dtype=complex)
+    for k in range(n - 1, -1, -1):
+        rhs = W[k][None, :] + np.einsum("j,fjm->fm", T[k, k + 1:], Y[:, k + 1:, :])
+        Y[:, k, :] = rhs / (s - T[k, k])[:, None]
+    return np.einsum("pn,fnm->fpm", C @ U, Y) + D[None]
 
 
 def analysis_grid(dt: float = 0.0, n: int = 1400) -> np.ndarray:
