@@ -405,3 +405,33 @@ def test_norm_below_sees_a_peak_next_to_zero_on_an_ill_conditioned_loop():
         assert ref * (1 - 1e-9) <= norm <= ref * (1 + 1e-6)
         holds, attained = hinf_norm_below(CL, ref * (1 - 1e-7))
         assert not holds and attained >= ref * (1 - 1e-7)
+
+
+@pytest.mark.parametrize("kind", ["random", "jordan", "discrete"])
+def test_frequency_response_of_large_systems_against_python_control(kind):
+    """Systems of 16+ states evaluated on the Schur form agree with python-control's own
+    evaluation (its __call__) to 1e-10 relative: random (with feedthrough), a 40-state
+    Laguerre-like chain (one repeated pole: a Jordan block, no eigenvector basis) and a
+    discrete system."""
+    import lmi_gimc as lg
+
+    rng = np.random.default_rng(3)
+    if kind == "jordan":
+        n = 40
+        A = -50 * np.eye(n) + np.diag(-100 * np.ones(n - 1), -1)
+        B = np.zeros((n, 1))
+        B[0] = 10.0
+        sys = ct.ss(A, B, rng.standard_normal((2, n)), np.zeros((2, 1)))
+    else:
+        A = rng.standard_normal((35, 35))
+        A -= (np.max(np.linalg.eigvals(A).real) + 0.5) * np.eye(35)
+        sys = ct.ss(A, rng.standard_normal((35, 2)), rng.standard_normal((3, 35)),
+                    rng.standard_normal((3, 2)))
+        if kind == "discrete":
+            sys = ct.c2d(sys, 0.01)
+    w = np.logspace(-3, math.log10(300.0 if kind == "discrete" else 1e4), 200)
+    got = lg.frequency_response(sys, w)
+    pts = 1j * w if kind != "discrete" else np.exp(1j * w * 0.01)
+    ref = np.array([np.atleast_2d(sys(p)) for p in pts]).reshape(got.shape)
+    scale = np.abs(ref).max(axis=(1, 2))[:, None, None]
+    assert np.max(np.abs(got - ref) / scale) <= 1e-10
