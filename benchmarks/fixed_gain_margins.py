@@ -41,9 +41,8 @@ def main(argv) -> int:
     print(f"{n} draws of seed {seed}: {r.size} blocks at boundary points "
           f"(rule: vanishing below {specs.VANISH_RTOL:g})")
     print(f"  exactly 0: {int(np.sum(r == 0))}")
-    for lo, hi in zip(edges[1:-1], edges[2:], strict=True):
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
         print(f"  ({lo:g}, {hi:g}]: {int(np.sum((r > lo) & (r <= hi)))}")
-    print(f"  (0, 1e-16]: {int(np.sum((r > 0) & (r <= 1e-16)))}")
     above = r[r > specs.VANISH_RTOL]
     below = r[(r > 0) & (r <= specs.VANISH_RTOL)]
     print(f"  largest flagged: {below.max() if below.size else 0:.3g}; "

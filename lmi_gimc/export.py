@@ -34,7 +34,16 @@ from .coprime import left_coprime
 from .errors import LmiGimcError
 from .gimc import connect_gimc, feedback_loop, gimc_blocks, sampled_residual_generator
 from .norms import hinf_norm
-from .systems import as_statespace, is_continuous, is_stable, lft, ss_matrices, statespace
+from .systems import (
+    analysis_grid,
+    as_statespace,
+    frequency_response,
+    is_continuous,
+    is_stable,
+    lft,
+    ss_matrices,
+    statespace,
+)
 
 __all__ = [
     "CONTROLLER_SUFFIXES",
@@ -257,9 +266,12 @@ class DiscreteImplementation:
     loop_stable : bool or None
         GIMC: internal stability of ``loop_controller`` on the ZOH-sampled G_N.
     tracking_deviation : float or None
-        GIMC: ``‖T_yr − T_yr,PI‖∞`` of the sampled loops (K0 alone sampled by ``method``;
-        ``inf`` if the GIMC loop is unstable, None if the PI loop is): the residual of the
-        nominal sampled plant is zero, so this is rounding.
+        GIMC: the largest σ̄ of ``T_yr − T_yr,PI`` on the analysis grid
+        (:func:`lmi_gimc.systems.analysis_grid`; a grid value, not a norm) of the sampled
+        loops, K0 alone sampled by ``method``; ``inf`` if the GIMC loop is unstable. The
+        residual of the nominal sampled plant is zero, so this is rounding.
+    loop_reason : str
+        GIMC: why the sampled loop is not stable ("" when it is).
     """
 
     name: str
@@ -275,6 +287,7 @@ class DiscreteImplementation:
     loop_controller: ct.StateSpace | None = None
     loop_stable: bool | None = None
     tracking_deviation: float | None = None
+    loop_reason: str = ""
 
     @property
     def loss(self) -> float:
@@ -295,7 +308,8 @@ class DiscreteImplementation:
                 "peak_frequency": clean(self.peak_frequency), "stable": self.stable,
                 "plant_model": "design plant sampled by zero-order hold",
                 "loop_stable": self.loop_stable,
-                "tracking_deviation": clean(self.tracking_deviation)}
+                "tracking_deviation": clean(self.tracking_deviation),
+                "loop_reason": self.loop_reason}
 
 
 def _prewarp(prewarp, design, dt: float) -> float | None:
@@ -374,28 +388,27 @@ def _sampled_gimc_loop(result, dt: float, method: str, w0: float | None) -> dict
     when the sampled PI loop is unstable)."""
     p = result.problem
     _, K, Q = gimc_blocks(p.plant, p.K0, result.Q, k0_coprime=p.k0_coprime)
-    Cd = connect_gimc(sampled_residual_generator(p.plant, dt), _sample(K, dt, method, w0),
-                      _sample(Q, dt, method, w0))
+    try:
+        R = sampled_residual_generator(p.plant, dt)
+    except LmiGimcError as err:  # the observer gain is too fast for this sample time
+        return {"loop_controller": None, "loop_stable": False,
+                "tracking_deviation": math.inf, "loop_reason": str(err)}
+    Cd = connect_gimc(R, _sample(K, dt, method, w0), _sample(Q, dt, method, w0))
     Gd = _sample(p.plant, dt, "zoh", None)
     K0d = _sample(p.K0, dt, method, w0)
     Cpi = statespace(K0d.A, np.hstack([K0d.B, -K0d.B]), K0d.C, np.hstack([K0d.D, -K0d.D]),
                      float(dt))
-    loop, pi = feedback_loop(Gd, Cd), feedback_loop(Gd, Cpi)
-    stable = bool(is_stable(loop))
-    dev = None
-    if is_stable(pi):
-        dev = float(hinf_norm(statespace(*_difference(loop, pi, Gd.noutputs), float(dt)))) \
-            if stable else math.inf
-    return {"loop_controller": Cd, "loop_stable": stable, "tracking_deviation": dev}
-
-
-def _difference(a, b, ny: int):
-    """Realisation of ``a[:ny] − b[:ny]`` (the ``y`` outputs of two loops, same input)."""
-    Aa, Ba, Ca, Da = ss_matrices(a)
-    Ab, Bb, Cb, Db = ss_matrices(b)
-    A = np.block([[Aa, np.zeros((Aa.shape[0], Ab.shape[0]))],
-                  [np.zeros((Ab.shape[0], Aa.shape[0])), Ab]])
-    return A, np.vstack([Ba, Bb]), np.hstack([Ca[:ny], -Cb[:ny]]), Da[:ny] - Db[:ny]
+    loop = feedback_loop(Gd, Cd)
+    if not is_stable(loop):
+        return {"loop_controller": Cd, "loop_stable": False, "tracking_deviation": math.inf,
+                "loop_reason": "the sampled GIMC loop has a pole on or outside |z| = 1"}
+    # the PI loop's modes are among the GIMC loop's: it is stable too
+    w = analysis_grid(float(dt))
+    ny = Gd.noutputs
+    diff = (frequency_response(loop, w)[:, :ny] - frequency_response(
+        feedback_loop(Gd, Cpi), w)[:, :ny])
+    dev = float(np.max(np.linalg.norm(diff, 2, axis=(1, 2))))
+    return {"loop_controller": Cd, "loop_stable": True, "tracking_deviation": dev}
 
 
 # --------------------------------------------------------------------------------------

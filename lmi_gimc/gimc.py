@@ -170,7 +170,10 @@ def gimc_blocks(G_N, K0, Q, *, k0_coprime: bool = False):
     nu = Ck.shape[0]
     Uv, Xv = k0_injection(Ks) if k0_coprime else (np.eye(nu), np.zeros((Ak.shape[0], nu)))
     K = statespace(Ak, np.hstack([Bk, Xv]), Ck, np.hstack([Dk, Uv]), Ks.dt)
-    return R, K, as_statespace(Q, name="Q")
+    ny = Ns.noutputs
+    Qs = (statespace(np.zeros((0, 0)), np.zeros((0, ny)), np.zeros((nu, 0)),
+                     np.zeros((nu, ny)), Ns.dt) if Q is None else as_statespace(Q, name="Q"))
+    return R, K, Qs
 
 
 def _residual_generator(A, B, C, D, L, H, dt) -> ct.StateSpace:
@@ -190,6 +193,13 @@ def sampled_residual_generator(G_N, dt: float) -> ct.StateSpace:
     too long for the continuous observer gain).
     """
     Ns = as_statespace(G_N, name="G_N")
+    if not is_continuous(Ns):
+        raise SystemError_("sampled_residual_generator: G_N must be continuous (it is "
+                           "sampled here)")
+    if isinstance(dt, bool) or not (isinstance(dt, int | float) and math.isfinite(dt)
+                                    and dt > 0):
+        raise SystemError_(f"sampled_residual_generator: dt must be a sample time > 0 in "
+                           f"seconds, got {dt!r}")
     fac = left_coprime(Ns)
     A, B, C, D = ss_matrices(Ns)
     n, nu = A.shape[0], B.shape[1]
@@ -203,6 +213,11 @@ def sampled_residual_generator(G_N, dt: float) -> ct.StateSpace:
     return R
 
 
+def _dt(sys) -> float:
+    dt = as_statespace(sys).dt
+    return 0.0 if dt in (0, None) else float(dt)
+
+
 def connect_gimc(R, K, Q) -> ct.StateSpace:
     """The controller of the blocks of :func:`gimc_blocks` (any time base, the same for
     the three): inputs ``[r; y]``, output ``u``, states ``[x_K; x_R; x_Q]``.
@@ -211,6 +226,14 @@ def connect_gimc(R, K, Q) -> ct.StateSpace:
     LinearSystemError when that algebraic loop is singular."""
     (AK, BK, CK, DK), (AR, BR, CR, DR), (AQ, BQ, CQ, DQ) = (ss_matrices(X) for X in (K, R, Q))
     ny, nu = CR.shape[0], CK.shape[0]
+    if BR.shape[1] != nu + ny or BK.shape[1] != ny + nu or (CQ.shape[0], BQ.shape[1]) != (
+            nu, ny):
+        raise SystemError_(f"connect_gimc: R must map [u; y] ({nu} + {ny}) to f ({ny}), K "
+                           f"[e; v] ({ny} + {nu}) to u ({nu}), Q f to v ({nu}x{ny}); got R "
+                           f"{CR.shape[0]}x{BR.shape[1]}, K {nu}x{BK.shape[1]}, Q "
+                           f"{CQ.shape[0]}x{BQ.shape[1]}")
+    if len({_dt(X) for X in (R, K, Q)}) > 1:
+        raise SystemError_("connect_gimc: R, K and Q must share one time base")
     BKe, BKv, DKe, DKv = BK[:, :ny], BK[:, ny:], DK[:, :ny], DK[:, ny:]
     BRu, BRy, DRu, DRy = BR[:, :nu], BR[:, nu:], DR[:, :nu], DR[:, nu:]
     nk, nr, nq = AK.shape[0], AR.shape[0], AQ.shape[0]

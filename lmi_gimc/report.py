@@ -145,10 +145,9 @@ def _discrete_line(di: DiscreteImplementation) -> str:
     head = ("\n  GIMC controller (residual generator by ZOH, K0 and Q as above) on G_N "
             "sampled by ZOH: ")
     if not di.loop_stable:
-        return line + head + "the loop is UNSTABLE"
-    if di.tracking_deviation is None:
-        return line + head + "stable (the sampled PI loop is unstable: no reference)"
-    return line + head + f"stable, ‖T_yr − T_yr,PI‖∞ = {di.tracking_deviation:.3g}"
+        return line + head + f"the loop is UNSTABLE ({di.loop_reason})"
+    return line + head + ("stable, max |T_yr − T_yr,PI| on the analysis grid "
+                          f"{di.tracking_deviation:.3g}")
 
 
 def format_summary(result, discrete: DiscreteImplementation | None = None) -> str:

@@ -312,8 +312,12 @@ def frequency_response(sys, omega) -> np.ndarray:
         return np.broadcast_to(D.astype(complex), (len(omega),) + D.shape).copy()
     if n >= SCHUR_MIN_STATES and len(omega) >= 2 * n:
         return _schur_response(A, B, C, D, s)
-    M = s[:, None, None] * np.eye(n)[None] - A[None]
-    X = np.linalg.solve(M, np.broadcast_to(B.astype(complex), (len(omega),) + B.shape))
+    return _dense_response(A, B, C, D, s)
+
+
+def _dense_response(A, B, C, D, s: np.ndarray) -> np.ndarray:
+    M = s[:, None, None] * np.eye(A.shape[0])[None] - A[None]
+    X = np.linalg.solve(M, np.broadcast_to(B.astype(complex), (s.size,) + B.shape))
     return C[None] @ X + D[None]
 
 
@@ -321,20 +325,42 @@ def frequency_response(sys, omega) -> np.ndarray:
 #: evaluates on the complex Schur form: O(n³) once and O(n²) per frequency, against
 #: O(n³) per frequency for a batched dense solve
 SCHUR_MIN_STATES = 16
+#: points closer than this fraction of ‖A‖ to an eigenvalue are evaluated by the dense
+#: solve: there the Schur form's eigenvalue error (~eps·‖A‖) is a large part of the gap
+SCHUR_NEAR_RTOL = 1e-4
 
 
 def _schur_response(A, B, C, D, s: np.ndarray) -> np.ndarray:
     """``C (sI − A)⁻¹ B + D`` at the points ``s`` from ``A = U T U*`` (complex Schur, T
     upper triangular): ``(sI − T) Y = U* B`` by back substitution, vectorised over the
-    points (a triangular solve is backward stable, as the dense one), then ``C U Y + D``."""
+    points, then one step of iterative refinement on the residual of ``(sI − A) X = B``
+    in the original coordinates. Points within :data:`SCHUR_NEAR_RTOL`·‖A‖ of an
+    eigenvalue go to the dense solve (which raises LinAlgError at an eigenvalue)."""
     T, U = sla.schur(A, output="complex")
-    n = T.shape[0]
-    W = U.conj().T @ B
-    Y = np.empty((s.size, n, B.shape[1]), dtype=complex)
-    for k in range(n - 1, -1, -1):
-        rhs = W[k][None, :] + np.einsum("j,fjm->fm", T[k, k + 1:], Y[:, k + 1:, :])
-        Y[:, k, :] = rhs / (s - T[k, k])[:, None]
-    return np.einsum("pn,fnm->fpm", C @ U, Y) + D[None]
+    gaps = s[:, None] - np.diag(T)[None, :]
+    near = np.min(np.abs(gaps), axis=1) < SCHUR_NEAR_RTOL * np.linalg.norm(A, 2)
+    if np.any(near):
+        out = np.empty((s.size, C.shape[0], B.shape[1]), dtype=complex)
+        out[near] = _dense_response(A, B, C, D, s[near])
+        if np.any(~near):
+            out[~near] = _schur_response(A, B, C, D, s[~near])
+        return out
+    n, F, m = T.shape[0], s.size, B.shape[1]
+    inv_gaps = (1.0 / gaps.T)[:, :, None]          # (n, F, 1)
+
+    def solve(W: np.ndarray) -> np.ndarray:       # (sI − A)⁻¹ W, W and result (n, F, m)
+        W = (U.conj().T @ W.reshape(n, F * m)).reshape(n, F, m)
+        Y = np.empty_like(W)
+        for k in range(n - 1, -1, -1):
+            acc = W[k] + (T[k, k + 1:] @ Y[k + 1:].reshape(n - k - 1, F * m)).reshape(F, m)
+            Y[k] = acc * inv_gaps[k]
+        return (U @ Y.reshape(n, F * m)).reshape(n, F, m)
+
+    Bc = np.broadcast_to(B.astype(complex)[:, None, :], (n, F, m))
+    X = solve(np.ascontiguousarray(Bc))
+    AX = (A @ X.reshape(n, F * m)).reshape(n, F, m)
+    X = X + solve(Bc - (s[None, :, None] * X - AX))
+    return np.einsum("pn,nfm->fpm", C, X, optimize=True) + D[None]
 
 
 def analysis_grid(dt: float = 0.0, n: int = 1400) -> np.ndarray:

@@ -293,4 +293,42 @@ def test_sampled_gimc_loop_keeps_the_reference_response(path, method, k0_factors
     Gd = ct.sample_system(lg.systems.as_statespace(g.problem.plant), dt, method="zoh")
     assert di.loop_stable and np.max(np.abs(_loop_poles(Gd, di.loop_controller))) < 1
     assert di.tracking_deviation <= 1e-6
-    assert "stable, ‖T_yr − T_yr,PI‖∞" in format_summary(g, di)
+    assert "stable, max |T_yr − T_yr,PI| on the analysis grid" in format_summary(g, di)
+
+
+@pytest.mark.parametrize("path, method, dt, why", [
+    (SEED, "lmi", 1.0, "pole on or outside"),          # K0 and Q at T = 1 s
+    (UNSTABLE, "riccati", 1.0, "sampled observer of G_N is unstable")])
+def test_sampled_gimc_loop_too_slow_is_reported_unstable(path, method, dt, why):
+    """A sample time too long for the loop (or for the observer of an unstable G_N) gives
+    loop_stable False with its reason, in the summary and in the manifest's data; the
+    CLI prints it and exits 0 (the continuous design stands)."""
+    g = lg.design_gimc(lg.load_problem(path), method)
+    di = discrete_implementation(g, dt, method="zoh")
+    assert di.loop_stable is False and why in di.loop_reason
+    assert di.tracking_deviation == math.inf and di.to_dict()["tracking_deviation"] == "inf"
+    assert f"the loop is UNSTABLE ({di.loop_reason})" in format_summary(g, di)
+    if di.loop_controller is not None:
+        Gd = ct.sample_system(lg.systems.as_statespace(g.problem.plant), dt, method="zoh")
+        assert np.max(np.abs(_loop_poles(Gd, di.loop_controller))) >= 1
+    proc = subprocess.run([sys.executable, "-m", "lmi_gimc.cli", "design", str(path),
+                           "--method", method, "--dt", str(dt), "--discretize", "zoh"],
+                          capture_output=True, text=True, cwd=ROOT, timeout=300,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+    assert "the loop is UNSTABLE" in proc.stdout
+
+
+def test_gimc_blocks_refuse_bad_inputs():
+    G = lg.systems.as_statespace(lg.load_problem(UNSTABLE).plant)
+    with pytest.raises(lg.LinearSystemError, match="must be continuous"):
+        lg.gimc.sampled_residual_generator(ct.c2d(G, 0.1), 0.1)
+    for dt in (0.0, -1.0, math.nan, True):
+        with pytest.raises(lg.LinearSystemError, match="dt must be a sample time"):
+            lg.gimc.sampled_residual_generator(G, dt)
+    R, K, Q = lg.gimc.gimc_blocks(G, ct.ss(ct.tf([1.0], [1.0])), None)
+    assert Q.nstates == 0 and lg.gimc.connect_gimc(R, K, Q).ninputs == 2
+    with pytest.raises(lg.LinearSystemError, match="connect_gimc: R must map"):
+        lg.gimc.connect_gimc(R, K, ct.ss([], [], [], np.zeros((2, 2))))
+    with pytest.raises(lg.LinearSystemError, match="one time base"):
+        lg.gimc.connect_gimc(R, K, ct.ss([], [], [], [[0.0]], 0.1))

@@ -244,7 +244,7 @@ RESCUED = {100267: (0.7375189805068365, 0.6765445453040716),
 
 @pytest.mark.slycot  # the draws' MIMO weights are realised by python-control (slycot's TD04AD)
 @pytest.mark.parametrize("seed", sorted(RESCUED))
-def test_controller_stage_falls_back_to_the_unscaled_plant(seed):
+def test_campaign_draws_once_rescued_by_the_unscaled_plant_deliver(seed):
     p = draw_problem(seed)
     d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="lmi")
     best, lower = RESCUED[seed]

@@ -190,12 +190,17 @@ class FixedGain:
 def _block(b: PlantBlocks, C, B, D, s):
     """``(C (sI − A)⁻¹ B + D, size of its terms)`` at ``s``: the size is
     ``‖|C| |X| + |D|‖`` (elementwise magnitudes, ``X = (sI − A)⁻¹ B``), what the sum
-    would be without cancellation. At ``inf`` the value is ``D``, against
-    ``‖|C| |B|‖/‖A‖``, the dynamics' size where they roll off. None where A has a pole
-    at ``s``."""
+    would be without cancellation. At ``inf`` the value is ``D``, against the dynamics'
+    gain ``σ̄(C (jω_h I − A)⁻¹ B)`` at ``ω_h = 10 ρ(A)`` (1 rad/s for ``ρ(A) = 0``), where
+    they roll off: a quantity of the transfer function, not of the realisation. None
+    where A has a pole at ``s``."""
     nrm = np.linalg.norm
     if s == math.inf:
-        roll = nrm(np.abs(C) @ np.abs(B), 2) / max(nrm(b.A, 2), 1e-300) if b.n else 0.0
+        if not b.n:
+            return np.asarray(D, dtype=complex), nrm(D, 2)
+        rho = float(np.max(np.abs(np.linalg.eigvals(b.A))))
+        wh = 10.0 * rho if rho > 0 else 1.0
+        roll = nrm(C @ np.linalg.solve(1j * wh * np.eye(b.n) - b.A, B), 2)
         return np.asarray(D, dtype=complex), roll + nrm(D, 2)
     if not b.n:
         return np.asarray(D, dtype=complex), nrm(D, 2)
