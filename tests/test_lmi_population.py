@@ -253,6 +253,30 @@ def test_campaign_draws_once_rescued_by_the_unscaled_plant_deliver(seed):
     assert d.gamma_opt + d.gamma_opt_accuracy >= lower * (1 - SLACK)
 
 
+def test_controller_stage_falls_back_to_the_unscaled_plant_when_forced(monkeypatch):
+    """The scaled plant's reconstruction made to fail (an injected reconstruction_failed
+    on the first controller stage): the stage runs again on the plant as given, the
+    design verifies, its γ_opt stays the scaled γ stage's, and info says which plant."""
+    from lmi_gimc.synthesis.lmi.synthesizer import LmiSynthesizer
+
+    real, calls = LmiSynthesizer._controller_stage, []
+
+    def flaky(self, P, nmeas, ncon, dp, *args, **kw):
+        calls.append(dp)
+        if len(calls) == 1:
+            raise lg.SolverError("forced", status="reconstruction_failed")
+        return real(self, P, nmeas, ncon, dp, *args, **kw)
+
+    p = draw_problem(100037)
+    ref = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="riccati")
+    monkeypatch.setattr(LmiSynthesizer, "_controller_stage", flaky)
+    d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="lmi")
+    assert len(calls) == 2 and calls[0] is not calls[1]
+    assert d.verified and d.gamma <= d.gamma_target * (1 + 1e-6)
+    assert d.info["controller_stage_plant"].startswith("plant as given")
+    assert abs(d.gamma_opt - ref.gamma_opt) <= d.gamma_opt_accuracy + ref.gamma_opt_accuracy
+
+
 def test_gamma_stage_falls_back_to_the_unscaled_plant():
     """Campaign draw 100319: Clarabel ends the balanced plant's γ_opt pass in
     NumericalError; the design on the plant as given agrees with the Riccati optimum."""
