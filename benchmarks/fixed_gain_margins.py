@@ -27,7 +27,7 @@ def ratios(P, nmeas: int, ncon: int) -> list[float]:
         ch = specs.channel_blocks(lg.Hinf(z=[i]), b)
         for s0 in ((1.0, -1.0) if b.dt else (0.0, np.inf)):
             for C, B, D in ((ch.C1, b.B2, ch.D12), (b.C2, ch.B1, ch.D21)):
-                v = specs._block(b, C, B, D, s0)
+                v = specs._block(b, C, B, D, s0, specs._roll_off(b))
                 if v is not None and v[1] > 0:
                     out.append(float(np.linalg.norm(v[0], 2) / v[1]))
     return out

@@ -41,6 +41,7 @@ from .systems import (
     is_continuous,
     is_stable,
     lft,
+    sample_time,
     ss_matrices,
     statespace,
 )
@@ -68,12 +69,6 @@ _MATRICES = ("A", "B", "C", "D")
 # --------------------------------------------------------------------------------------
 # plain data
 # --------------------------------------------------------------------------------------
-def _dt_value(sys) -> float:
-    if is_continuous(sys):
-        return 0.0
-    return 1.0 if sys.dt is True else float(sys.dt)
-
-
 def statespace_to_dict(sys) -> dict[str, Any]:
     """``{"A", "B", "C", "D", "dt"}`` as lists of rows of floats (``dt = 0``: continuous).
 
@@ -84,7 +79,7 @@ def statespace_to_dict(sys) -> dict[str, Any]:
     if not all(np.all(np.isfinite(M)) for M in mats):
         raise LmiGimcError("the system has NaN or infinite entries: nothing to export")
     out: dict[str, Any] = {k: M.tolist() for k, M in zip(_MATRICES, mats, strict=True)}
-    out["dt"] = _dt_value(ss)
+    out["dt"] = sample_time(ss)
     return out
 
 
@@ -350,7 +345,7 @@ def discrete_implementation(result, dt: float, *, method: str = "tustin",
     design = result.design
     if not is_continuous(design.plant):
         raise LmiGimcError("the design is already in discrete time (dt = "
-                           f"{_dt_value(design.plant):g} s): nothing to sample")
+                           f"{sample_time(design.plant):g} s): nothing to sample")
     if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or not (
             math.isfinite(dt) and dt > 0):
         raise LmiGimcError(f"dt must be a sample time > 0 in seconds, got {dt!r}")
@@ -459,7 +454,7 @@ def export_design(result, directory, *, discrete: DiscreteImplementation | None 
         "gamma_exact": d.gamma if math.isfinite(d.gamma) else "inf",
         "gamma_target": d.gamma_target, "stable": d.stable, "verified": d.verified,
         "systems": {name: {"states": int(sys.nstates), "inputs": int(sys.ninputs),
-                           "outputs": int(sys.noutputs), "dt": _dt_value(sys),
+                           "outputs": int(sys.noutputs), "dt": sample_time(sys),
                            "files": [f"{name}{s}" for s in CONTROLLER_SUFFIXES]}
                     for name, sys in systems.items()},
         "discrete": None if discrete is None else discrete.to_dict(),

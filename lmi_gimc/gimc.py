@@ -37,7 +37,9 @@ from .systems import (
     frequency_response,
     is_continuous,
     is_stable,
+    lft,
     poles,
+    sample_time,
     ss_matrices,
     statespace,
 )
@@ -213,11 +215,6 @@ def sampled_residual_generator(G_N, dt: float) -> ct.StateSpace:
     return R
 
 
-def _dt(sys) -> float:
-    dt = as_statespace(sys).dt
-    return 0.0 if dt in (0, None) else float(dt)
-
-
 def connect_gimc(R, K, Q) -> ct.StateSpace:
     """The controller of the blocks of :func:`gimc_blocks` (any time base, the same for
     the three): inputs ``[r; y]``, output ``u``, states ``[x_K; x_R; x_Q]``.
@@ -232,7 +229,7 @@ def connect_gimc(R, K, Q) -> ct.StateSpace:
                            f"[e; v] ({ny} + {nu}) to u ({nu}), Q f to v ({nu}x{ny}); got R "
                            f"{CR.shape[0]}x{BR.shape[1]}, K {nu}x{BK.shape[1]}, Q "
                            f"{CQ.shape[0]}x{BQ.shape[1]}")
-    if len({_dt(X) for X in (R, K, Q)}) > 1:
+    if len({sample_time(X) for X in (R, K, Q)}) > 1:
         raise SystemError_("connect_gimc: R, K and Q must share one time base")
     BKe, BKv, DKe, DKv = BK[:, :ny], BK[:, ny:], DK[:, :ny], DK[:, ny:]
     BRu, BRy, DRu, DRy = BR[:, :nu], BR[:, nu:], DR[:, :nu], DR[:, nu:]
@@ -259,25 +256,18 @@ def connect_gimc(R, K, Q) -> ct.StateSpace:
 
 def feedback_loop(G, C) -> ct.StateSpace:
     """Plant ``G`` (u → y) under the two-input controller ``C`` (``u = C [r; y]``): inputs
-    ``r``, outputs ``[y; u]``, states ``[x_G; x_C]``. Raises LinearSystemError for an
-    algebraic loop with ``I − D_Cy D_G`` singular."""
+    ``r``, outputs ``[y; u]``, states ``[x_G; x_C]``. It is :func:`lmi_gimc.lft` of the
+    plant with ``w = r``, ``z = [y; u]`` and the measurement ``[r; y]``; LinearSystemError
+    for an ill-posed loop."""
     Ag, Bg, Cg, Dg = ss_matrices(as_statespace(G, name="G"))
-    Ac, Bc, Cc, Dc = ss_matrices(as_statespace(C, name="C"))
-    ny = Cg.shape[0]
-    Bcr, Bcy, Dcr, Dcy = Bc[:, :ny], Bc[:, ny:], Dc[:, :ny], Dc[:, ny:]
-    E = np.eye(Dcy.shape[0]) - Dcy @ Dg
-    if np.linalg.cond(E) > 1e12:
-        raise SystemError_("ill-posed loop: I - D_C D_G is singular")
-    # u = Ux x + Ur r, y = Cg xg + Dg u
-    Ux = np.linalg.solve(E, np.hstack([Dcy @ Cg, Cc]))
-    Ur = np.linalg.solve(E, Dcr)
-    Yx = np.hstack([Cg, np.zeros((ny, Ac.shape[0]))]) + Dg @ Ux
-    A = np.block([[Ag, np.zeros((Ag.shape[0], Ac.shape[0]))],
-                  [Bcy @ Cg, Ac]])
-    A = A + np.vstack([Bg @ Ux, Bcy @ Dg @ Ux])
-    B = np.vstack([Bg @ Ur, Bcr + Bcy @ Dg @ Ur])
-    return statespace(A, B, np.vstack([Yx, Ux]), np.vstack([Dg @ Ur, Ur]),
-                      as_statespace(G).dt)
+    ny, nu, ng = Cg.shape[0], Bg.shape[1], Ag.shape[0]
+    Z = np.zeros
+    P = statespace(Ag, np.hstack([Z((ng, ny)), Bg]),
+                   np.vstack([Cg, Z((nu, ng)), Z((ny, ng)), Cg]),
+                   np.block([[Z((ny, ny)), Dg], [Z((nu, ny)), np.eye(nu)],
+                             [np.eye(ny), Z((ny, nu))], [Z((ny, ny)), Dg]]),
+                   as_statespace(G).dt)
+    return lft(P, C, 2 * ny, nu)
 
 
 def _check_well_posed(Dq, Dm, Dk, Dg) -> None:

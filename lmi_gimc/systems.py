@@ -33,6 +33,7 @@ __all__ = [
     "frequency_response",
     "poles",
     "analysis_grid",
+    "sample_time",
     "is_stable",
     "stability_margin",
     "balance_plant",
@@ -339,12 +340,19 @@ def _schur_response(A, B, C, D, s: np.ndarray) -> np.ndarray:
     T, U = sla.schur(A, output="complex")
     gaps = s[:, None] - np.diag(T)[None, :]
     near = np.min(np.abs(gaps), axis=1) < SCHUR_NEAR_RTOL * np.linalg.norm(A, 2)
+    out = np.empty((s.size, C.shape[0], B.shape[1]), dtype=complex)
     if np.any(near):
-        out = np.empty((s.size, C.shape[0], B.shape[1]), dtype=complex)
         out[near] = _dense_response(A, B, C, D, s[near])
-        if np.any(~near):
-            out[~near] = _schur_response(A, B, C, D, s[~near])
-        return out
+    far = ~near
+    if np.any(far):
+        X = _schur_solve(A, B.astype(complex), T, U, s[far], gaps[far])
+        out[far] = np.einsum("pn,nfm->fpm", C, X, optimize=True) + D[None]
+    return out
+
+
+def _schur_solve(A, B, T, U, s: np.ndarray, gaps: np.ndarray) -> np.ndarray:
+    """``X = (sI − A)⁻¹ B`` at each point, shape ``(n, F, m)``, on the Schur form with one
+    refinement step (:func:`_schur_response`)."""
     n, F, m = T.shape[0], s.size, B.shape[1]
     inv_gaps = (1.0 / gaps.T)[:, :, None]          # (n, F, 1)
 
@@ -356,11 +364,10 @@ def _schur_response(A, B, C, D, s: np.ndarray) -> np.ndarray:
             Y[k] = acc * inv_gaps[k]
         return (U @ Y.reshape(n, F * m)).reshape(n, F, m)
 
-    Bc = np.broadcast_to(B.astype(complex)[:, None, :], (n, F, m))
+    Bc = np.broadcast_to(B[:, None, :], (n, F, m))
     X = solve(np.ascontiguousarray(Bc))
     AX = (A @ X.reshape(n, F * m)).reshape(n, F, m)
-    X = X + solve(Bc - (s[None, :, None] * X - AX))
-    return np.einsum("pn,nfm->fpm", C, X, optimize=True) + D[None]
+    return X + solve(Bc - (s[None, :, None] * X - AX))
 
 
 def analysis_grid(dt: float = 0.0, n: int = 1400) -> np.ndarray:
@@ -368,6 +375,15 @@ def analysis_grid(dt: float = 0.0, n: int = 1400) -> np.ndarray:
     frequency ``π/dt`` in discrete time (above it a response repeats itself)."""
     top = 4.0 if not dt else min(4.0, math.log10(0.999 * math.pi / float(dt)))
     return np.logspace(-3, top, n)
+
+
+def sample_time(sys) -> float:
+    """The sample time in seconds: 0 for continuous time, 1 for python-control's
+    ``dt=True``."""
+    if is_continuous(sys):
+        return 0.0
+    dt = as_statespace(sys).dt
+    return 1.0 if dt is True else float(dt)
 
 
 def poles(sys) -> np.ndarray:

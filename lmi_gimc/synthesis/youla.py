@@ -128,6 +128,7 @@ from ..systems import (
     is_stable,
     lft,
     partition,
+    sample_time,
     ss_matrices,
     statespace,
 )
@@ -465,12 +466,6 @@ def _psd_sqrt(W: np.ndarray) -> np.ndarray:
     W = 0.5 * (W + W.T)
     lam, V = np.linalg.eigh(W)
     return V * np.sqrt(np.clip(lam, 0.0, None))[None, :]
-
-
-def _dt_of(sys) -> float:
-    if is_continuous(sys):
-        return 0.0
-    return 1.0 if sys.dt is True else float(sys.dt)
 
 
 def _dt_of_blocks(b: PlantBlocks) -> float:
@@ -925,7 +920,7 @@ def default_grid(P, basis: Basis | None = None, n_points: int = DEFAULT_GRID_POI
     adds them.
     """
     S = as_statespace(P, name="P")
-    dt = _dt_of(S)
+    dt = sample_time(S)
     A, B, C, D = ss_matrices(S)
     roots = [np.linalg.eigvals(A) if S.nstates else np.zeros(0), _entry_zeros(A, B, C, D),
              np.atleast_1d(np.asarray(poles, dtype=complex)).ravel()]
@@ -1037,7 +1032,7 @@ def _check_channel_part(X, shape, what: str, dt: float) -> ct.StateSpace:
     if (S.noutputs, S.ninputs) != shape:
         raise ProblemError(f"channel {what} is {S.noutputs}x{S.ninputs}, expected "
                            f"{shape[0]}x{shape[1]}", key="specs")
-    if S.nstates and _dt_of(S) != dt:
+    if S.nstates and sample_time(S) != dt:
         raise ProblemError(f"channel {what} has dt={S.dt}, the plant {dt}", key="specs")
     if S.nstates and not is_stable(S):
         raise ProblemError(f"channel {what} is unstable", key="specs")
@@ -1165,7 +1160,7 @@ def _bound_plant(spec: HinfBound, name: str, b: PlantBlocks, dt: float) -> ct.St
         Pc = as_statespace(spec.plant, name=f"{name}.plant")
     except Exception as err:  # noqa: BLE001 - report any conversion failure clearly
         raise ProblemError(f"{name}: plant is not a system: {err}", key="specs") from err
-    if Pc.nstates and _dt_of(Pc) != dt:
+    if Pc.nstates and sample_time(Pc) != dt:
         raise ProblemError(f"{name}: plant has dt={Pc.dt}, the designed plant {dt}",
                            key="specs")
     if Pc.noutputs <= b.ny or Pc.ninputs <= b.nu:
@@ -2047,7 +2042,7 @@ def problem_poles(param: Parametrization, P) -> np.ndarray:
     central closed loop and the stable images of the poles of ``P`` (plant and weights;
     discrete poles faster than Nyquist become one pole at ``z = 0``)."""
     P = as_statespace(P, name="P")
-    dt = _dt_of(P)
+    dt = sample_time(P)
     A = ss_matrices(P)[0]
     plant = np.linalg.eigvals(A) if A.size else np.zeros(0, complex)
     p = np.concatenate([stable_image(param.central_poles, dt), stable_image(plant, dt)])
@@ -2078,7 +2073,7 @@ def basis_sequence(kind: str, param: Parametrization, P):
     ``ω_max·EXTENSION_RATIO^j`` (j = 1…k, below Nyquist in discrete time). ``"laguerre"``:
     one real pole at the geometric mean of the pole magnitudes, orders 4, 8, 16, …
     """
-    dt = _dt_of(as_statespace(P, name="P"))
+    dt = sample_time(as_statespace(P, name="P"))
     base = problem_poles(param, P)
     mags = pole_magnitudes(base, dt)
     mags = mags[np.isfinite(mags) & (mags > 0)]
@@ -2263,7 +2258,7 @@ def _basis_kind(basis, dt: float) -> str:
 def _context(Ps, nmeas, ncon, param, specs, grid0, n_grid, basis, tol, max_iter, solver,
              solver_options, interface) -> tuple[_Context, np.ndarray]:
     """The shared context and the initial grid (with ω = 0 and ∞ / Nyquist)."""
-    dt = _dt_of(Ps)
+    dt = sample_time(Ps)
     poles = param.central_poles
     ref = default_grid(Ps, basis if isinstance(basis, Basis) else None, n_grid, poles=poles)
     g = ref if grid0 is None else _check_grid(grid0, dt)
@@ -2486,7 +2481,7 @@ def hinfsyn_youla(P, nmeas: int, ncon: int, *, basis: Basis | str | None = None,
     if n_grid is None:
         n_grid = DEFAULT_GRID_POINTS if min(pb.nz, pb.nw) == 1 else DEFAULT_GRID_POINTS_MATRIX
     _check_options(tol, basis_tol, max_iter, interface, max_variables, time_limit)
-    kind = _basis_kind(basis, _dt_of(Ps))
+    kind = _basis_kind(basis, sample_time(Ps))
     param = parametrize(Ps, nmeas, ncon, central)
     ctx, grid0 = _context(Ps, nmeas, ncon, param, specs, grid, n_grid, basis, tol,
                           max_iter, solver, solver_options, interface)

@@ -208,7 +208,7 @@ def _setup(P, nmeas, ncon, minimize, constraints, region, method, backoff, solve
     form = _form(bs, region, formulation)
     st = _Setup(P, int(nmeas), int(ncon), specs, user_chans, region, parts, name, opts,
                 form, bs, D22s, su, sy)
-    check_fixed_gains(st, method)
+    check_fixed_gains(b, st, method)
     return st
 
 
@@ -355,14 +355,14 @@ def _sgc_route(st: _Setup, formulation: str, options: dict) -> MultiobjectiveDes
         return out
 
 
-def check_fixed_gains(st: _Setup, method: str) -> None:
+def check_fixed_gains(b: PlantBlocks, st: _Setup, method: str) -> None:
     """Refuse an H∞ bound that the channel's controller-independent gain
     (:func:`.specs.fixed_gain`) exceeds, and, for ``method="lmi"``, one it meets only with
     equality: the strict LMIs of the SGC route then have no solution.
 
-    The error carries ``constraint`` (the index into ``constraints``), ``gain`` and ``point``.
+    ``b``: the blocks of ``st.P`` (unscaled). The error carries ``constraint`` (the index
+    into ``constraints``), ``gain`` and ``point``.
     """
-    b = partition(st.P, st.nmeas, st.ncon)
     for k, (ch, spec) in enumerate(zip(st.user_chans[1:], st.specs[1:], strict=True)):
         fg = fixed_gain(b, ch) if isinstance(spec, Hinf) else None
         if fg is None or fg.gain < spec.bound * (1 - NORM_RTOL):

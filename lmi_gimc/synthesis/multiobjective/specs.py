@@ -187,19 +187,22 @@ class FixedGain:
     vanishing: str
 
 
-def _block(b: PlantBlocks, C, B, D, s):
+def _roll_off(b: PlantBlocks) -> float:
+    """``ω_h = 10 ρ(A)`` (1 rad/s for ``ρ(A) = 0``): where the dynamics roll off."""
+    rho = float(np.max(np.abs(np.linalg.eigvals(b.A)))) if b.n else 0.0
+    return 10.0 * rho if rho > 0 else 1.0
+
+
+def _block(b: PlantBlocks, C, B, D, s, wh: float = 1.0):
     """``(C (sI − A)⁻¹ B + D, size of its terms)`` at ``s``: the size is
     ``‖|C| |X| + |D|‖`` (elementwise magnitudes, ``X = (sI − A)⁻¹ B``), what the sum
     would be without cancellation. At ``inf`` the value is ``D``, against the dynamics'
-    gain ``σ̄(C (jω_h I − A)⁻¹ B)`` at ``ω_h = 10 ρ(A)`` (1 rad/s for ``ρ(A) = 0``), where
-    they roll off: a quantity of the transfer function, not of the realisation. None
-    where A has a pole at ``s``."""
+    gain ``σ̄(C (jω_h I − A)⁻¹ B)`` at ``wh`` (:func:`_roll_off`): a quantity of the
+    transfer function, not of the realisation. None where A has a pole at ``s``."""
     nrm = np.linalg.norm
     if s == math.inf:
         if not b.n:
             return np.asarray(D, dtype=complex), nrm(D, 2)
-        rho = float(np.max(np.abs(np.linalg.eigvals(b.A))))
-        wh = 10.0 * rho if rho > 0 else 1.0
         roll = nrm(C @ np.linalg.solve(1j * wh * np.eye(b.n) - b.A, B), 2)
         return np.asarray(D, dtype=complex), roll + nrm(D, 2)
     if not b.n:
@@ -223,13 +226,14 @@ def fixed_gain(b: PlantBlocks, ch: ChannelBlocks) -> FixedGain | None:
     points = ((1.0, "z = 1"), (-1.0, "z = -1")) if b.dt else ((0.0, "s = 0"),
                                                                (math.inf, "s = inf"))
     blocks = {"P12": (ch.C1, b.B2, ch.D12), "P21": (b.C2, ch.B1, ch.D21)}
+    wh = _roll_off(b)
     best = None
     for s0, where in points:
-        p11 = _block(b, ch.C1, ch.B1, ch.D11, s0)
+        p11 = _block(b, ch.C1, ch.B1, ch.D11, s0, wh)
         if p11 is None:
             continue
         for name, (C, B, D) in blocks.items():
-            val = _block(b, C, B, D, s0)
+            val = _block(b, C, B, D, s0, wh)
             if val is None or np.linalg.norm(val[0], 2) > VANISH_RTOL * val[1]:
                 continue
             gain = float(np.linalg.norm(p11[0], 2))
