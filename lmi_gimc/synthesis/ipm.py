@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
@@ -78,15 +78,19 @@ class StructuredSDP:
     blocks: tuple[Block, ...]
     _index: list = field(default_factory=list, compare=False, repr=False)
 
-    @property
+    @cached_property
     def sizes(self) -> list[int]:
         return [_size(s) for s in self.shapes]
 
-    @property
+    @cached_property
     def nvar(self) -> int:
         return sum(self.sizes) + self.nscalar
 
     def offsets(self) -> list[int]:
+        return self._offsets
+
+    @cached_property
+    def _offsets(self) -> list[int]:
         return list(np.concatenate([[0], np.cumsum(self.sizes)]).astype(int))
 
 
@@ -276,10 +280,37 @@ def _schur(sdp: StructuredSDP, Zi: list[np.ndarray], Y: list[np.ndarray]) -> np.
     return (M + M.T) / 2
 
 
-def _max_step(Z: np.ndarray, dZ: np.ndarray) -> float:
-    """Largest α ≤ 1e30 with ``Z + α dZ ⪰ 0`` (Z ≻ 0)."""
-    L = np.linalg.cholesky(Z)
-    W = sla.solve_triangular(L, sla.solve_triangular(L, dZ, lower=True).T, lower=True)
+_DPOTRF, _DPOTRS, _DTRTRS = sla.lapack.dpotrf, sla.lapack.dpotrs, sla.lapack.dtrtrs
+
+
+def _tri_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``L⁻¹ B`` for a lower triangular ``L`` (LAPACK dtrtrs, without scipy's checks)."""
+    x, info = _DTRTRS(L, B, lower=1)
+    if info:
+        raise np.linalg.LinAlgError(f"dtrtrs: info {info}")
+    return x
+
+
+def _chol_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``(L Lᵀ)⁻¹ B`` from a lower Cholesky factor (LAPACK dpotrs)."""
+    x, info = _DPOTRS(L, B, lower=1)
+    if info:
+        raise np.linalg.LinAlgError(f"dpotrs: info {info}")
+    return x
+
+
+def _chol(Z: np.ndarray) -> np.ndarray:
+    """Lower Cholesky factor of ``Z ≻ 0`` (LAPACK dpotrf; the upper triangle is left as
+    it was, which dpotrs and dtrtrs do not read)."""
+    c, info = _DPOTRF(Z, lower=1, clean=0)
+    if info:
+        raise np.linalg.LinAlgError(f"dpotrf: info {info}")
+    return c
+
+
+def _max_step(L: np.ndarray, dZ: np.ndarray) -> float:
+    """Largest α ≤ 1e30 with ``Z + α dZ ⪰ 0``, ``L`` the lower Cholesky factor of Z ≻ 0."""
+    W = _tri_solve(L, _tri_solve(L, dZ).T)
     lam = float(np.linalg.eigvalsh((W + W.T) / 2)[0])
     return 1e30 if lam >= 0 else -1.0 / lam
 
@@ -333,20 +364,21 @@ def _direction(sdp, chol, Zi, it: _Iterate, rp, rd, target: float, corr):
     Rc = [target * zi - y - _sym(zi @ r @ y) - (0.0 if corr is None else c)
           for zi, y, r, c in zip(Zi, it.Y, rp, corr or [None] * len(Zi), strict=True)]
     h = _adjoint(sdp, Rc) - rd
-    dx = sla.cho_solve(chol, h)
+    dx = _chol_solve(chol, h)
     for _ in range(_REFINE):   # iterative refinement against the operator itself
         Mdx = _adjoint(sdp, [_sym(zi @ a @ y) for zi, a, y in
                              zip(Zi, _apply(sdp, dx), it.Y, strict=True)])
-        dx = dx + sla.cho_solve(chol, h - Mdx)
+        dx = dx + _chol_solve(chol, h - Mdx)
     dZ = [a + r for a, r in zip(_apply(sdp, dx), rp, strict=True)]
     dY = [target * zi - y - _sym(zi @ dz @ y) - (0.0 if corr is None else c)
           for zi, y, dz, c in zip(Zi, it.Y, dZ, corr or [None] * len(Zi), strict=True)]
     return dx, dZ, dY
 
 
-def _steps(it: _Iterate, dZ, dY) -> tuple[float, float]:
-    ap = min([_max_step(z, d) for z, d in zip(it.Z, dZ, strict=True)] + [1e30])
-    ad = min([_max_step(y, d) for y, d in zip(it.Y, dY, strict=True)] + [1e30])
+def _steps(LZ, LY, dZ, dY) -> tuple[float, float]:
+    """Primal and dual step limits; ``LZ``, ``LY`` the Cholesky factors of the iterate."""
+    ap = min([_max_step(z, d) for z, d in zip(LZ, dZ, strict=True)] + [1e30])
+    ad = min([_max_step(y, d) for y, d in zip(LY, dY, strict=True)] + [1e30])
     return ap, ad
 
 
@@ -357,8 +389,7 @@ def _factor(M: np.ndarray):
     reg = 0.0
     for _ in range(6):
         try:
-            return sla.cho_factor(M + reg * np.diag(np.maximum(d, floor)), lower=True,
-                                  check_finite=False)
+            return _chol(M + reg * np.diag(np.maximum(d, floor)))
         except np.linalg.LinAlgError:
             reg = 1e-14 if reg == 0.0 else reg * 100.0
     raise np.linalg.LinAlgError("Schur complement not positive definite")
@@ -488,19 +519,21 @@ def _diverged(hist: list[dict[str, float]]) -> bool:
 
 def _iteration(sdp, it: _Iterate, rp, rd, mu: float, frac: float) -> _Iterate | None:
     """One Mehrotra predictor-corrector step."""
-    Zi = [sla.cho_solve(sla.cho_factor(z, lower=True), np.eye(z.shape[0])) for z in it.Z]
+    Zi = [_chol_solve(_chol(z), np.eye(z.shape[0])) for z in it.Z]
     Zi = [_sym(z) for z in Zi]
+    LZ = [np.linalg.cholesky(z) for z in it.Z]  # the step limits' factors, made once
+    LY = [np.linalg.cholesky(y) for y in it.Y]
     chol = _factor(_schur(sdp, Zi, it.Y))
     nm = sum(z.shape[0] for z in it.Z)
     dx, dZ, dY = _direction(sdp, chol, Zi, it, rp, rd, 0.0, None)
-    ap, ad = _steps(it, dZ, dY)
+    ap, ad = _steps(LZ, LY, dZ, dY)
     ap, ad = min(1.0, ap), min(1.0, ad)
     mu_aff = sum(float(np.sum((z + ap * a) * (y + ad * b)))
                  for z, a, y, b in zip(it.Z, dZ, it.Y, dY, strict=True)) / nm
     sigma = min(1.0, max(0.0, mu_aff / mu)) ** 3 if mu > 0 else 0.0
     corr = [_sym(zi @ a @ b) for zi, a, b in zip(Zi, dZ, dY, strict=True)]
     dx, dZ, dY = _direction(sdp, chol, Zi, it, rp, rd, sigma * mu, corr)
-    ap, ad = _steps(it, dZ, dY)
+    ap, ad = _steps(LZ, LY, dZ, dY)
     ap, ad = min(1.0, frac * ap), min(1.0, frac * ad)
     if not (math.isfinite(ap) and math.isfinite(ad)) or max(ap, ad) < 1e-12 or not (
             np.all(np.isfinite(dx))):
