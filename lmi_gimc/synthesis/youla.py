@@ -2199,8 +2199,9 @@ def _zero_step(ctx: _Context, step: _Step) -> _Step:
                    np.zeros((b.nu, b.ny)), b.dt)
     K = ctx.param.controller()
     ver = verify_controller(ctx.P, K, ctx.nmeas, ctx.ncon)
+    dense_max = float(_sigma(ctx.dense_factors[0]).max())  # T1: the loop with Q = 0
     return _Step(step.basis, theta, step.beta, step.status, Q, K, ver, ver["gamma"],
-                 step.dense_max, step.grid, ver["gamma"] <= step.beta * (1 + ctx.tol),
+                 dense_max, step.grid, ver["gamma"] <= step.beta * (1 + ctx.tol),
                  step.stop_reason, step.history, step.build_time, step.solve_time,
                  step.retries)
 
@@ -2376,6 +2377,12 @@ def _polish(ctx: _Context, step: _Step) -> _Step:
     return polished
 
 
+def _dense_max(ctx: _Context, Q: ct.StateSpace) -> float:
+    """Largest σ̄ of ``T1 + T2 Q T3`` on the dense grid, from ``Q``'s realisation."""
+    T1, T2, T3 = ctx.dense_factors
+    return float(_sigma(T1 + T2 @ _response(Q, ctx.dense) @ T3).max())
+
+
 def _deliver(ctx: _Context, step: _Step, search: BasisSearch, minimal_tol: float) -> Design:
     if ctx.param.regularization > 0:  # singular: flat optimal faces, large coefficients
         step = _polish(ctx, step)
@@ -2399,9 +2406,7 @@ def _deliver(ctx: _Context, step: _Step, search: BasisSearch, minimal_tol: float
         info=_info(ctx, step, search, Q, lower), certificate=certificate, verification=ver)
     # the best exact norm over this basis lies in [grid bound, delivered exact norm]
     design.gamma_opt_accuracy = max(0.0, design.gamma - step.beta)
-    Qw = _response(Q, ctx.dense)
-    T1, T2, T3 = ctx.dense_factors
-    dense_max = float(_sigma(T1 + T2 @ Qw @ T3).max())
+    dense_max = step.dense_max if Q is step.Q else _dense_max(ctx, Q)
     design.info["dense_grid_max"] = dense_max
     design.info["bounds"] = _bound_report(ctx, K)
     if dense_max > design.gamma * (1 + 1e-9):
