@@ -162,6 +162,7 @@ __all__ = [
     "DEFAULT_TIME_LIMIT",
     "EXTENSION_RATIO",
     "REGULARIZATION",
+    "CLARABEL_DEFAULTS",
 ]
 
 #: Number of logarithmically spaced points of the default grid: closed loops with one
@@ -1342,6 +1343,11 @@ def _preconditioner(d: _NormData) -> np.ndarray:
 # ---------------------------------------------------------------------------------------
 # solving: Clarabel directly, or cvxpy
 # ---------------------------------------------------------------------------------------
+#: Clarabel settings of the direct interface before the user's ``solver_options``: the
+#: PSD cones of the matrix case are small dense blocks, which chordal decomposition only
+#: splits into overlapping pieces (docs/youla.md, "Program and grid").
+CLARABEL_DEFAULTS = {"chordal_decomposition_enable": False}
+
 #: Clarabel settings tried, in order, when the default run stops on a numerical error:
 #: found on large singular problems, where the optimal coefficients reach 1e7 and the
 #: default run can end in "NumericalError".
@@ -1538,7 +1544,7 @@ def _clarabel_run(data: ConicData, solver_options, retry: bool = True):
     Returns ``(status, z, solve_time, retries, error)``; a bad option is returned at once
     as a :class:`SolverError` (no retries).
     """
-    base = {**faer_settings(), **(solver_options or {})}
+    base = {**faer_settings(), **CLARABEL_DEFAULTS, **(solver_options or {})}
     retries = list(_CLARABEL_RETRIES)
     if base.get("direct_solve_method") == "faer":  # qdldl is the first retry
         retries.insert(0, {"direct_solve_method": "qdldl"})
@@ -2458,8 +2464,10 @@ def hinfsyn_youla(P, nmeas: int, ncon: int, *, basis: Basis | str | None = None,
     max_iter : int
         Solves per basis (unmet tolerance: RuntimeWarning, ``info["converged"] = False``).
     solver, solver_options, interface, minimal_tol
-        Clarabel directly (``"direct"``) or any cvxpy solver (``"cvxpy"``), its options;
-        the Hankel tolerance of :func:`minimal_realization` on ``Q`` (kept if harmless).
+        Clarabel directly (``"direct"``) or any cvxpy solver (``"cvxpy"``), its options
+        (the direct interface starts from :data:`CLARABEL_DEFAULTS`, which they
+        override); the Hankel tolerance of :func:`minimal_realization` on ``Q`` (kept if
+        harmless).
 
     Returns
     -------
