@@ -72,6 +72,11 @@ def test_seed_robust_file_youla(seed_robust, seed_free):
     spec = g.robust
     assert spec == RobustSpec(True, 10.0, 1e3)
     _check_delivered(g, spec)
+    # robustly stable to the rounding of the exact norm (1e-9), not only to the LMI
+    # solver's tolerance: the small-gain test the report prints says "holds"
+    assert g.robust_stability["GIMC"].holds
+    assert g.robust_stability["GIMC"].peak <= 1 + 1e-9
+    assert g.control_gain["GIMC"] <= 10 * (1 + 1e-9)
     s = g.summary()
     assert s["constraints"]["robust_stability"] and s["constraints"]["verified"]
     assert s["control_gain"]["GIMC"] <= 10 * (1 + RTOL)
@@ -88,6 +93,33 @@ def test_seed_robust_file_youla(seed_robust, seed_free):
     assert free.rejection_improvement_db[0.1] > rej
     # the robust loop rejects at least as well as K0 alone at 0.1 rad/s
     assert rej > 0
+
+
+def test_youla_route_moves_a_solver_level_miss_towards_q_zero(monkeypatch):
+    """A Youla-route design whose constraints the exact norms miss within the verifier's
+    tolerance (forced: the solved coefficients scaled by 1 + 2e-4, the tolerance raised
+    to 1e-3 so that no re-solve absorbs the miss) is moved towards Q = 0 (the PI loop,
+    which meets both constraints) until every constraint holds to 1e-9;
+    ``info["shrink"]`` records the excess and the factor."""
+    from lmi_gimc.synthesis.multiobjective import verification, youla_route
+
+    monkeypatch.setattr(verification, "NORM_RTOL", 1e-3)
+
+    solve = youla_route.solve_youla
+
+    def inflated(*args, **kwargs):
+        sol = solve(*args, **kwargs)
+        return type(sol)(sol.theta * (1 + 2e-4), sol.level, sol.stats, sol.states,
+                         sol.error_bounds)
+
+    monkeypatch.setattr(youla_route, "solve_youla", inflated)
+    g = lg.design_gimc(lg.load_problem(ROBUST), "youla")
+    shrink = g.multiobjective.info["shrink"]
+    assert 1e-6 < shrink["excess"] <= 1e-3
+    assert 0.5 < shrink["factor"] < 1.0
+    assert g.robust_stability["GIMC"].holds
+    assert g.control_gain["GIMC"] <= 10 * (1 + 1e-9)
+    _check_delivered(g, g.robust)
 
 
 def test_seed_robust_stability_only(seed_free):
