@@ -262,4 +262,7 @@ def test_seed_robust_file_gridded_route(seed_robust):
     assert g.multiobjective.method == "youla-grid"
     _check_delivered(g, g.robust)
     assert lg.hinf_norm(g.loop.complementary_sensitivity()) <= 1 + RTOL
-    assert g.design.gamma <= seed_robust.design.gamma * (1 + 1e-6)
+    assert g.robust_stability["GIMC"].holds  # to 1e-9: moved towards Q = 0 if needed
+    # both routes' designs may be moved towards Q = 0 by up to ~1e-4 (info["shrink"]),
+    # which raises their costs by about that: the grid's is not above the other's by more
+    assert g.design.gamma <= seed_robust.design.gamma * (1 + 1e-3)

@@ -101,6 +101,7 @@ def test_seed_robust_stability_grid_reaches_20_db():
     assert g.loop.is_stable() and lg.is_stable(g.Q)
     T = lg.hinf_norm(g.loop.complementary_sensitivity())
     assert T <= 1 + RTOL
+    assert g.robust_stability["GIMC"].holds  # to 1e-9 (moved towards Q = 0)
     assert g.rejection_improvement_db[0.1] >= 20.0
     assert g.tracking_deviation < 1e-8
     json.dumps(g.summary())
@@ -117,6 +118,7 @@ def test_grid_never_above_kyp_on_the_same_basis():
     for g in (grid, kyp):
         assert g.multiobjective.verified
         assert lg.hinf_norm(g.loop.complementary_sensitivity()) <= 1 + RTOL
+        assert g.robust_stability["GIMC"].holds
     assert grid.design.gamma <= kyp.design.gamma * (1 + 1e-6)
 
 

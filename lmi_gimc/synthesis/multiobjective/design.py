@@ -46,10 +46,6 @@ __all__ = ["multiobjective", "METHODS"]
 METHODS = ("lmi", "youla")
 #: times the Youla route re-solves with the constraints its exact norms missed tightened
 YOULA_RETIGHTEN = 3
-#: relative excess of a constraint's exact norm over its bound up to which the Youla
-#: route's design counts as meeting it exactly (rounding of the exact norms); a verified
-#: design above it is moved towards θ = 0 (:func:`_shrink`)
-EXACT_RTOL = 1e-9
 
 #: Clarabel options used unless the caller overrides them: the iterate of an
 #: "InsufficientProgress" stop is returned (as optimal_inaccurate); every controller is
@@ -447,7 +443,8 @@ def _youla(st: _Setup, basis, t_start: float) -> MultiobjectiveDesign:
                                      "norm (a bound no controller meets strictly, e.g. "
                                      "‖T‖∞ ≤ 1 under integral action, defeats the LMIs)"
                                 if grid else None)
-    return _shrink(st, basis, out, sol, levels, t_start)
+    return youla_route.towards_zero(out, lambda alpha: _youla_design(
+        st, basis, replace(sol, theta=alpha * sol.theta), levels, t_start))
 
 
 def _youla_once(st: _Setup, b, basis, levels: list, reals: list, t_start: float):
@@ -457,38 +454,6 @@ def _youla_once(st: _Setup, b, basis, levels: list, reals: list, t_start: float)
     sol = youla_route.solve_youla(b, st.user_chans, levels, basis, st.solver, st.options,
                                   reals)
     return _youla_design(st, basis, sol, levels, t_start), sol
-
-
-def _excess(out: MultiobjectiveDesign) -> float:
-    """Largest relative excess of a constraint's exact norm over its bound (0 if none)."""
-    return max([c.norm / c.bound - 1.0 for c in out.constraints if c.bound > 0] + [0.0])
-
-
-def _shrink(st: _Setup, basis, out: MultiobjectiveDesign, sol, levels: list,
-            t_start: float) -> MultiobjectiveDesign:
-    """A verified design whose constraints hold only within :data:`NORM_RTOL` (the
-    solver's tolerance), moved towards ``θ = 0`` (``K = 0``, which stabilises the stable
-    plant of the route) by the factors ``1 − 10^k·excess``, k = 1, 2, …, until every
-    constraint holds to :data:`EXACT_RTOL`; the design itself when no factor down to 0.5
-    does. ``info["shrink"]`` records the excess and the factor (docs/multiobjective.md)."""
-    excess = _excess(out)
-    if excess <= EXACT_RTOL:
-        return out
-    record: dict[str, Any] = {"excess": excess, "factor": 1.0}
-    for k in range(1, 10):
-        alpha = max(1.0 - 10.0 ** k * excess, 0.5)
-        cand = _youla_design(st, basis, replace(sol, theta=alpha * sol.theta), levels,
-                             t_start)
-        if cand.verified and _excess(cand) <= EXACT_RTOL:
-            record["factor"] = alpha
-            out = cand
-            break
-        if alpha <= 0.5:
-            record["reason"] = f"no factor down to 0.5 meets every constraint to {EXACT_RTOL:g}"
-            break
-    for info in (out.info, out.design.info if out.design is not None else {}):
-        info["shrink"] = dict(record)
-    return out
 
 
 def _youla_design(st: _Setup, basis, sol, levels: list, t_start: float):

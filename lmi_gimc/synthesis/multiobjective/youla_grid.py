@@ -23,7 +23,7 @@ from ..youla import HinfBound, hinfsyn_youla, minimal_realization
 from .result import ChannelResult, MultiobjectiveDesign
 from .specs import H2, subplant
 from .verification import NORM_RTOL, check_channel, check_region
-from .youla_route import check_basis
+from .youla_route import check_basis, towards_zero
 
 __all__ = ["solve_grid", "NOTE"]
 
@@ -79,7 +79,15 @@ def solve_grid(st, basis, t_start: float,
                                 + "; ".join(bad), status="not_verified",
                                 details={"optimum": out.optimum},
                                 hint="a larger basis, or looser constraints")
-    return out
+    return towards_zero(out, lambda alpha: _verified(st, d, basis,
+                                                     _minimal(_scaled(d, alpha)), t_start))
+
+
+def _scaled(d: Design, alpha: float):
+    """The controller of the design's coefficients scaled by ``alpha`` (Q ← αQ around the
+    central controller of its parametrisation)."""
+    c = d.certificate
+    return c["parametrization"].controller(c["basis"].realize(alpha * c["theta"]))
 
 
 def _minimal(K):

@@ -19,6 +19,9 @@ control via finite dimensional Q-parametrization and linear matrix inequalities"
 Proc. ACC 1998). The optimum over the basis is exact (no common Lyapunov matrix); it
 bounds the optimum over all controllers from above only through the restriction of K
 to the span of the basis. The closed-loop poles are those of P and of the basis.
+
+:func:`towards_zero` moves a verified design of either Youla program whose constraints
+hold only to the verifier's tolerance towards ``K = 0`` until they hold to rounding.
 """
 
 from __future__ import annotations
@@ -36,8 +39,10 @@ from ..conic import solve_cvxpy
 from ..youla import minimal_realization
 from .regions import region_violation
 from .specs import H2, ChannelBlocks
+from .verification import EXACT_RTOL
 
 __all__ = ["ChannelRealization", "check_plant", "channel_realization", "solve_youla",
+           "constraint_excess", "towards_zero",
            "YoulaSolution", "MINIMAL_RTOL", "NOTE"]
 
 NOTE = ("K = sum of theta_k phi_k over the basis, one Lyapunov matrix per channel "
@@ -216,3 +221,39 @@ def solve_youla(b: PlantBlocks, chans: list[ChannelBlocks], bounds: list, basis:
     return YoulaSolution(theta_v, float(gamma.value), stats,
                          tuple(r.A.shape[0] for r in reals),
                          tuple(r.error_bound for r in reals))
+
+
+def constraint_excess(out) -> float:
+    """Largest relative excess of a constraint's exact norm over its bound (0 if none)
+    of a :class:`~.result.MultiobjectiveDesign`."""
+    return max([c.norm / c.bound - 1.0 for c in out.constraints if c.bound > 0] + [0.0])
+
+
+def towards_zero(out, scaled):
+    """``out`` (verified, its constraints within :data:`NORM_RTOL`) moved towards
+    ``K = 0`` until every constraint holds to :data:`EXACT_RTOL`.
+
+    ``scaled(α)`` is the verified design of the coefficients (or controller) scaled by
+    α, which the Youla routes' closed loops are affine in; ``K = 0`` stabilises their
+    stable plants and the feasible set is convex, so a factor ``α = 1 − 10^k·excess``
+    (k = 1, 2, …, down to 0.5) usually suffices. The first α whose design verifies with
+    every constraint within 1e-9 is taken; ``out`` itself when none does.
+    ``info["shrink"]`` records the excess and the factor (and why not, if none).
+    """
+    excess = constraint_excess(out)
+    if excess <= EXACT_RTOL:
+        return out
+    record = {"excess": excess, "factor": 1.0}
+    for k in range(1, 10):
+        alpha = max(1.0 - 10.0 ** k * excess, 0.5)
+        cand = scaled(alpha)
+        if cand.verified and constraint_excess(cand) <= EXACT_RTOL:
+            record["factor"] = alpha
+            out = cand
+            break
+        if alpha <= 0.5:
+            record["reason"] = f"no factor down to 0.5 meets every constraint to {EXACT_RTOL:g}"
+            break
+    for info in (out.info, out.design.info if out.design is not None else {}):
+        info["shrink"] = dict(record)
+    return out
