@@ -263,6 +263,10 @@ def test_seed_robust_file_gridded_route(seed_robust):
     _check_delivered(g, g.robust)
     assert lg.hinf_norm(g.loop.complementary_sensitivity()) <= 1 + RTOL
     assert g.robust_stability["GIMC"].holds  # to 1e-9: moved towards Q = 0 if needed
-    # both routes' designs may be moved towards Q = 0 by up to ~1e-4 (info["shrink"]),
-    # which raises their costs by about that: the grid's is not above the other's by more
+    # both programs' designs may be moved towards Q = 0 (info["shrink"]): on this file the
+    # moves cost 1.5e-4 (grid) and 6.9e-5 (bounded-real) of the objective, measured on
+    # the AVX-512 machine; before them the grid's cost is not above the other's
+    grid, kyp = (x.multiobjective.info["shrink"].get("objective_before", x.design.gamma)
+                 for x in (g, seed_robust))
+    assert grid <= kyp * (1 + 1e-6)
     assert g.design.gamma <= seed_robust.design.gamma * (1 + 1e-3)

@@ -497,19 +497,32 @@ def test_direct_and_cvxpy_interfaces_agree(case):
         assert x.gamma >= x.gamma_opt * (1 - SOLVER_RTOL)
 
 
-def test_matrix_case_solver_defaults_can_be_overridden():
-    """The direct interface's defaults (chordal decomposition off) are overridden by
-    ``solver_options``; on a 2×2 campaign draw both settings deliver verified designs
-    whose exact norms agree to 1e-2 relative (the same program to the solver's
-    tolerance; the campaign's 500 draws moved by at most 1.2e-3), and a mistyped value
-    of the same setting is the library's SolverError naming it."""
+def test_matrix_case_solver_defaults_can_be_overridden(monkeypatch):
+    """The direct interface hands Clarabel its defaults (chordal decomposition off) under
+    the user's ``solver_options``, which override them; on a 2×2 campaign draw both
+    settings deliver verified designs whose exact norms agree to 1e-2 relative (the same
+    program to the solver's tolerance; the campaign's 500 draws moved by at most
+    1.2e-3), and a mistyped value of the same setting is the library's SolverError
+    naming it."""
     from lmi_gimc.population import draw_problem
+    from lmi_gimc.synthesis import youla
 
+    seen = []
+    run = youla.run_clarabel
+
+    def spy(data, attempts, **kw):
+        seen.append(dict(attempts[0]))
+        return run(data, attempts, **kw)
+
+    monkeypatch.setattr(youla, "run_clarabel", spy)
     p = draw_problem(100026)
     assert p.nmeas == 2 and p.ncon == 2
     default = hinfsyn_youla(p.plant, p.nmeas, p.ncon)
+    assert seen and all(s["chordal_decomposition_enable"] is False for s in seen)
+    seen.clear()
     chordal = hinfsyn_youla(p.plant, p.nmeas, p.ncon,
                             solver_options={"chordal_decomposition_enable": True})
+    assert seen and all(s["chordal_decomposition_enable"] is True for s in seen)
     for d in (default, chordal):
         assert d.stable and d.verified
     assert chordal.gamma == pytest.approx(default.gamma, rel=1e-2)

@@ -113,13 +113,24 @@ def test_grid_never_above_kyp_on_the_same_basis():
     13.03, the KYP solve ending inaccurate)."""
     p = _seed_without(robust_stability=True)
     basis = Laguerre(50, 12)
-    grid = lg.design_gimc(p, "youla", basis=basis, youla_program="grid")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        grid = lg.design_gimc(p, "youla", basis=basis, youla_program="grid")
     kyp = lg.design_gimc(p, "youla", basis=basis)
     for g in (grid, kyp):
         assert g.multiobjective.verified
         assert lg.hinf_norm(g.loop.complementary_sensitivity()) <= 1 + RTOL
         assert g.robust_stability["GIMC"].holds
+        shrink = g.multiobjective.info["shrink"]
+        assert shrink["factor"] == 1.0 or shrink["objective_after"] >= shrink[
+            "objective_before"] * (1 - 1e-9)
     assert grid.design.gamma <= kyp.design.gamma * (1 + 1e-6)
+    # a move that raises the objective by more than 1e-3 says so (measured: 9.668 →
+    # 9.748 on the AVX-512 machine, the grid's peak near DC at 1 + 8.8e-7 before it)
+    shrink = grid.multiobjective.info["shrink"]
+    if shrink["factor"] < 1 and shrink["objective_after"] > shrink["objective_before"] * (
+            1 + 1e-3):
+        assert any("moved towards" in str(w.message) for w in caught)
 
 
 def test_control_bound_and_robust_stability_grid():

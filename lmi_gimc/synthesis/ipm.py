@@ -303,8 +303,8 @@ def _chol(Z: np.ndarray) -> np.ndarray:
     """Lower Cholesky factor of ``Z ≻ 0`` (LAPACK dpotrf; the upper triangle is left as
     it was, which dpotrs and dtrtrs do not read)."""
     c, info = _DPOTRF(Z, lower=1, clean=0)
-    if info:
-        raise np.linalg.LinAlgError(f"dpotrf: info {info}")
+    if info or not math.isfinite(c[-1, -1]):  # a NaN reaches the last pivot
+        raise np.linalg.LinAlgError(f"dpotrf: info {info} (not positive definite, or NaN)")
     return c
 
 
@@ -521,7 +521,7 @@ def _iteration(sdp, it: _Iterate, rp, rd, mu: float, frac: float) -> _Iterate | 
     """One Mehrotra predictor-corrector step."""
     Zi = [_chol_solve(_chol(z), np.eye(z.shape[0])) for z in it.Z]
     Zi = [_sym(z) for z in Zi]
-    LZ = [np.linalg.cholesky(z) for z in it.Z]  # the step limits' factors, made once
+    LZ = [np.linalg.cholesky(z) for z in it.Z]  # shared by predictor and corrector
     LY = [np.linalg.cholesky(y) for y in it.Y]
     chol = _factor(_schur(sdp, Zi, it.Y))
     nm = sum(z.shape[0] for z in it.Z)

@@ -101,6 +101,7 @@ import time
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import control as ct
@@ -1346,7 +1347,7 @@ def _preconditioner(d: _NormData) -> np.ndarray:
 #: Clarabel settings of the direct interface before the user's ``solver_options``: the
 #: PSD cones of the matrix case are small dense blocks, which chordal decomposition only
 #: splits into overlapping pieces (docs/youla.md, "Program and grid").
-CLARABEL_DEFAULTS = {"chordal_decomposition_enable": False}
+CLARABEL_DEFAULTS = MappingProxyType({"chordal_decomposition_enable": False})
 
 #: Clarabel settings tried, in order, when the default run stops on a numerical error:
 #: found on large singular problems, where the optimal coefficients reach 1e7 and the

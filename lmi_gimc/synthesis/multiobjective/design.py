@@ -282,7 +282,10 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
         Every closed-loop pole (plant and controller states) inside it.
     method : {"lmi", "youla"}
         ``"lmi"``: Scherer–Gahinet–Chilali LMIs, one common Lyapunov matrix (conservative).
-        ``"youla"``: Q over ``basis``, exact over it (the SGC options do not apply).
+        ``"youla"``: Q over ``basis``, exact over it (the SGC options do not apply); a
+        design whose constraints hold only to the verifier's 1e-6 is moved towards
+        ``θ = 0`` until they hold to 1e-9 (``info["shrink"]``,
+        :func:`~.youla_route.towards_zero`).
     backoff : float, default 0.01
         The controller is designed at ``(1 + backoff)·optimum``. If it cannot be built or
         does not verify, other coordinates, the other ``conditioning``, then
@@ -444,7 +447,7 @@ def _youla(st: _Setup, basis, t_start: float) -> MultiobjectiveDesign:
                                      "‖T‖∞ ≤ 1 under integral action, defeats the LMIs)"
                                 if grid else None)
     return youla_route.towards_zero(out, lambda alpha: _youla_design(
-        st, basis, replace(sol, theta=alpha * sol.theta), levels, t_start))
+        st, basis, replace(sol, theta=alpha * sol.theta), levels, t_start), sol.theta)
 
 
 def _youla_once(st: _Setup, b, basis, levels: list, reals: list, t_start: float):

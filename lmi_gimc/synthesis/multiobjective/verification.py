@@ -26,7 +26,7 @@ __all__ = ["h2_norm", "check_channel", "check_region", "NORM_RTOL", "EXACT_RTOL"
 NORM_RTOL = 1e-6
 #: relative excess of a constraint's exact norm over its bound up to which a Youla-route
 #: design counts as meeting it exactly (the rounding of the exact norms); a verified
-#: design above it is moved towards K = 0
+#: design above it is moved towards θ = 0
 #: (:func:`~.youla_route.towards_zero`)
 EXACT_RTOL = 1e-9
 #: relative (to max(|λ|, size of the region)) distance outside the region still inside
@@ -80,4 +80,3 @@ def check_region(region: Region, closed_loop) -> RegionCheck:
     worst = float(np.max(viol)) if viol.size else -math.inf
     ok = bool(np.all(viol <= REGION_RTOL * np.maximum(scale, 1e-300)))
     return RegionCheck(region, region.describe(dt), lam, worst, REGION_RTOL, ok)
-

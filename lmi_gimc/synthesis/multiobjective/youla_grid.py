@@ -79,8 +79,9 @@ def solve_grid(st, basis, t_start: float,
                                 + "; ".join(bad), status="not_verified",
                                 details={"optimum": out.optimum},
                                 hint="a larger basis, or looser constraints")
-    return towards_zero(out, lambda alpha: _verified(st, d, basis,
-                                                     _minimal(_scaled(d, alpha)), t_start))
+    return towards_zero(out, lambda alpha: _verified(
+        st, d, basis, _minimal(_scaled(d, alpha)), t_start, moved=True),
+        d.certificate["theta"])
 
 
 def _scaled(d: Design, alpha: float):
@@ -96,8 +97,14 @@ def _minimal(K):
     return minimal_realization(K, 1e-12) if K.nstates and is_stable(K) else K
 
 
-def _verified(st, d: Design, basis, K, t_start: float) -> MultiobjectiveDesign:
-    """Every channel of ``lft(P, K)`` checked exactly against its level."""
+#: entries of the Youla design's info that describe its own Q, not a moved one
+_Q_KEYS = ("dense_grid_max", "theta_norm", "q_order", "polished", "bounds")
+
+
+def _verified(st, d: Design, basis, K, t_start: float,
+              moved: bool = False) -> MultiobjectiveDesign:
+    """Every channel of ``lft(P, K)`` checked exactly against its level; ``moved``: K is
+    not the design's own controller (its Q-specific info is left out)."""
     CL = lft(st.P, K, st.nmeas, st.ncon)
     stable = bool(stability_margin(CL) > 0)
     beta = float(d.gamma_opt)
@@ -114,13 +121,15 @@ def _verified(st, d: Design, basis, K, t_start: float) -> MultiobjectiveDesign:
     info = {"method": "youla-grid", "basis": repr(basis), "n_functions": basis.n_functions,
             "conservative": False, "note": NOTE, "converged": d.info.get("converged"),
             "iterations": d.info.get("iterations"), "grid_size": d.info.get("grid_size"),
-            "bounds": d.info.get("bounds"), "central": d.info.get("central"),
+            "bounds": {c.spec.label: {"bound": c.bound, "norm": c.norm, "met": c.satisfied}
+                       for c in cons}, "central": d.info.get("central"),
             "solve_time": d.info.get("solve_time"),
             "total_time": time.perf_counter() - t_start}
     design = Design.from_controller(
         "multiobjective-youla-grid", Pobj, st.nmeas, st.ncon, K, gamma_opt=beta,
         gamma_opt_accuracy=max(float(v["gamma"]) - beta, 0.0), gamma_target=target,
-        info={**d.info, **info}, verification=v)
+        info={**{k: v_ for k, v_ in d.info.items() if not (moved and k in _Q_KEYS)},
+              **info}, verification=v)
     return MultiobjectiveDesign("youla-grid", st.P, st.nmeas, st.ncon, K, CL, stable, beta,
                                 max(float(v["gamma"]) - beta, 0.0), target, obj, cons, reg,
                                 design, info)

@@ -21,11 +21,12 @@ bounds the optimum over all controllers from above only through the restriction 
 to the span of the basis. The closed-loop poles are those of P and of the basis.
 
 :func:`towards_zero` moves a verified design of either Youla program whose constraints
-hold only to the verifier's tolerance towards ``K = 0`` until they hold to rounding.
+hold only to the verifier's tolerance towards ``θ = 0`` until they hold to rounding.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import cvxpy as cp
@@ -33,7 +34,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ...bases import Basis
-from ...errors import OptionError
+from ...errors import LmiGimcError, OptionError
 from ...systems import PlantBlocks, is_stable, ss_matrices, statespace
 from ..conic import solve_cvxpy
 from ..youla import minimal_realization
@@ -42,7 +43,7 @@ from .specs import H2, ChannelBlocks
 from .verification import EXACT_RTOL
 
 __all__ = ["ChannelRealization", "check_plant", "channel_realization", "solve_youla",
-           "constraint_excess", "towards_zero",
+           "constraint_excess", "towards_zero", "MOVE_WARN_RTOL",
            "YoulaSolution", "MINIMAL_RTOL", "NOTE"]
 
 NOTE = ("K = sum of theta_k phi_k over the basis, one Lyapunov matrix per channel "
@@ -229,31 +230,65 @@ def constraint_excess(out) -> float:
     return max([c.norm / c.bound - 1.0 for c in out.constraints if c.bound > 0] + [0.0])
 
 
-def towards_zero(out, scaled):
-    """``out`` (verified, its constraints within :data:`NORM_RTOL`) moved towards
-    ``K = 0`` until every constraint holds to :data:`EXACT_RTOL`.
+def towards_zero(out, scaled, theta: np.ndarray):
+    """``out`` (verified, its constraints within :data:`NORM_RTOL`) moved along its
+    coefficients ``theta`` towards ``θ = 0`` until every constraint holds to
+    :data:`EXACT_RTOL`.
 
-    ``scaled(α)`` is the verified design of the coefficients (or controller) scaled by
-    α, which the Youla routes' closed loops are affine in; ``K = 0`` stabilises their
-    stable plants and the feasible set is convex, so a factor ``α = 1 − 10^k·excess``
-    (k = 1, 2, …, down to 0.5) usually suffices. The first α whose design verifies with
-    every constraint within 1e-9 is taken; ``out`` itself when none does.
-    ``info["shrink"]`` records the excess and the factor (and why not, if none).
+    ``θ = 0`` is ``K = 0`` on the bounded-real program (the route's plant is stable) and
+    the parametrisation's central controller on the grid program. ``scaled(α)`` is the
+    verified design of ``α·θ``; the closed loops are affine in θ and the feasible set is
+    convex, so a factor ``α = 1 − 10^k·excess`` (k = 1, 2, …, down to 0.5) usually
+    suffices. The first α whose design verifies with every constraint within 1e-9 is
+    taken (a RuntimeWarning when it raises the objective's exact norm by more than
+    :data:`MOVE_WARN_RTOL`); ``out`` itself when none does. ``info["shrink"]`` always
+    records the excess, the factor (1: not moved) and, when moved, the objective before
+    and after; ``"reason"`` when no factor serves.
     """
     excess = constraint_excess(out)
-    if excess <= EXACT_RTOL:
-        return out
-    record = {"excess": excess, "factor": 1.0}
-    for k in range(1, 10):
-        alpha = max(1.0 - 10.0 ** k * excess, 0.5)
-        cand = scaled(alpha)
-        if cand.verified and constraint_excess(cand) <= EXACT_RTOL:
-            record["factor"] = alpha
-            out = cand
-            break
-        if alpha <= 0.5:
-            record["reason"] = f"no factor down to 0.5 meets every constraint to {EXACT_RTOL:g}"
-            break
+    record: dict = {"excess": excess, "factor": 1.0}
+    if excess > EXACT_RTOL and not np.any(theta):
+        record["reason"] = "θ = 0: nothing to move"
+    elif excess > EXACT_RTOL:
+        moved = _first_exact(scaled, excess, record)
+        if moved is not None:
+            record.update(factor=moved[0], objective_before=out.objective.norm,
+                          objective_after=moved[1].objective.norm)
+            _warn_cost(record)
+            out = moved[1]
     for info in (out.info, out.design.info if out.design is not None else {}):
         info["shrink"] = dict(record)
     return out
+
+
+#: relative rise of the objective above which a move towards θ = 0 warns
+MOVE_WARN_RTOL = 1e-3
+
+
+def _first_exact(scaled, excess: float, record: dict):
+    """``(α, design)`` of the first factor whose design verifies with every constraint
+    within :data:`EXACT_RTOL` (a candidate that cannot be built counts as failing), or
+    None (``record["reason"]`` says why)."""
+    for k in range(1, 10):
+        alpha = max(1.0 - 10.0 ** k * excess, 0.5)
+        try:
+            cand = scaled(alpha)
+        except (LmiGimcError, np.linalg.LinAlgError):
+            cand = None
+        if cand is not None and cand.verified and constraint_excess(cand) <= EXACT_RTOL:
+            return alpha, cand
+        if alpha <= 0.5:
+            break
+    record["reason"] = f"no factor down to 0.5 meets every constraint to {EXACT_RTOL:g}"
+    return None
+
+
+def _warn_cost(record: dict) -> None:
+    before, after = record["objective_before"], record["objective_after"]
+    if before > 0 and after > before * (1 + MOVE_WARN_RTOL):
+        warnings.warn(
+            f"lmi_gimc: the Youla design met its constraints only to the solver's "
+            f"tolerance (excess {record['excess']:.2g}); moved towards θ = 0 by the factor "
+            f"{record['factor']:.6g} so that they hold to {EXACT_RTOL:g}, the objective "
+            f"rose from {before:.6g} to {after:.6g} (see info['shrink'])",
+            RuntimeWarning, stacklevel=5)
