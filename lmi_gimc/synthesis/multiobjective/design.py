@@ -282,10 +282,7 @@ def multiobjective(P, nmeas: int, ncon: int, *, minimize, constraints=(), region
         Every closed-loop pole (plant and controller states) inside it.
     method : {"lmi", "youla"}
         ``"lmi"``: Scherer–Gahinet–Chilali LMIs, one common Lyapunov matrix (conservative).
-        ``"youla"``: Q over ``basis``, exact over it (the SGC options do not apply); a
-        design whose constraints hold only to the verifier's 1e-6 is moved towards
-        ``θ = 0`` until they hold to 1e-9 (``info["shrink"]``,
-        :func:`~.youla_route.towards_zero`).
+        ``"youla"``: Q over ``basis``, exact over it, constraints to 1e-9 (:mod:`.youla_route`).
     backoff : float, default 0.01
         The controller is designed at ``(1 + backoff)·optimum``. If it cannot be built or
         does not verify, other coordinates, the other ``conditioning``, then
