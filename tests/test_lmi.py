@@ -640,3 +640,30 @@ def test_bad_clarabel_option_values_are_solver_errors(interface, opts):
     AttributeError/OverflowError from Clarabel's bindings."""
     with pytest.raises(SolverError):
         hinfsyn_lmi(seed_plant(0.1), 1, 1, interface=interface, solver_options=opts)
+
+
+def test_controller_stage_rescue_walk_when_the_first_walks_fail(monkeypatch):
+    """When the homotopy's first walk (and so its eager repeat) reaches no level, a last
+    walk starts afresh at 2·γ_opt (identity coordinates, every level verified): forced
+    here by failing the walks that start from the default distance, on the seed with
+    W2 = 0.1; the rescued design verifies and its log marks the rescue's levels."""
+    from lmi_gimc.synthesis.lmi import homotopy
+
+    walk = homotopy._homotopy
+    forced = []
+
+    def failing_first(step, gamma_opt, gamma_b, *, e0=None, **kw):
+        if e0 is None:  # the first and the eager walks; the rescue starts at e0 = 1
+            forced.append(gamma_b)
+            return None, [{"gamma": gamma_b, "ok": False, "reason": "forced failure"}]
+        return walk(step, gamma_opt, gamma_b, e0=e0, **kw)
+
+    monkeypatch.setattr(homotopy, "_homotopy", failing_first)
+    P = seed_plant(0.1)
+    d = hinfsyn_lmi(P, 1, 1, use_cache=False)
+    assert forced, "the first walk was not forced"
+    assert d.stable and d.verified
+    assert d.gamma <= d.gamma_target * (1 + 1e-6)
+    log = d.info["homotopy"]
+    assert any(e.get("reason") == "forced failure" for e in log)
+    assert any(e.get("rescue") and e["ok"] for e in log)
