@@ -28,6 +28,7 @@ import control as ct
 import numpy as np
 import scipy.linalg as sla
 
+from .bases import pole_magnitudes
 from .coprime import k0_injection, left_coprime
 from .errors import SystemError_
 from .norms import hinf_norm
@@ -461,19 +462,14 @@ def _fastest(sys) -> float:
     p = poles(sys)
     if p.size == 0:
         return 0.0
-    if is_continuous(sys):
-        return float(np.max(np.abs(p)))
-    dt = 1.0 if sys.dt is True else float(sys.dt)
-    with np.errstate(divide="ignore"):
-        return float(np.max(np.abs(np.log(p.astype(complex)))) / dt)
+    return float(np.max(pole_magnitudes(p, sample_time(sys))))
 
 
 def _hf_gain(sys) -> float:
     if is_continuous(sys):
         D = np.asarray(sys.D, dtype=float)
         return float(np.linalg.norm(D, 2)) if D.size else 0.0
-    dt = 1.0 if sys.dt is True else float(sys.dt)
-    H = frequency_response(sys, [math.pi / dt])[0]
+    H = frequency_response(sys, [math.pi / sample_time(sys)])[0]
     return float(np.linalg.norm(H, 2))
 
 
@@ -520,9 +516,9 @@ def implementability(controller, design_plant, *, peak_control: float,
     C = as_statespace(controller, name=name)
     fastest = _fastest(C)
     if not is_continuous(C):
-        sample_time = 1.0 if C.dt is True else float(C.dt)
+        period = sample_time(C)
     else:
-        sample_time = math.pi / (NYQUIST_FACTOR * fastest) if fastest > 0 else math.inf
+        period = math.pi / (NYQUIST_FACTOR * fastest) if fastest > 0 else math.inf
     peak, w = hinf_norm(C, return_frequency=True)
     f = Implementability(
         name=name, peak_control=float(peak_control),
@@ -531,6 +527,6 @@ def implementability(controller, design_plant, *, peak_control: float,
         hf_gain=_hf_gain(C),
         hf_gain_reference=None if reference is None else _hf_gain(as_statespace(reference)),
         peak_gain=float(peak), peak_gain_frequency=float(w), fastest_pole=fastest,
-        plant_fastest_pole=_fastest(as_statespace(design_plant)), sample_time=sample_time,
+        plant_fastest_pole=_fastest(as_statespace(design_plant)), sample_time=period,
         warnings=())
     return dataclasses.replace(f, warnings=_warnings(f))

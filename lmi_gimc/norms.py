@@ -29,7 +29,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .errors import LmiGimcError, OptionError, SystemError_
-from .systems import as_statespace, is_continuous
+from .systems import as_statespace, is_continuous, sample_time
 
 __all__ = ["hinf_norm", "hinf_norm_below", "sigma_max"]
 
@@ -299,7 +299,7 @@ def hinf_norm(sys, tol: float = 1e-10, *, return_frequency: bool = False):
     ss = as_statespace(sys, name="sys")
     A, B, C, D = _matrices(ss)
     continuous = is_continuous(ss)
-    dt = None if continuous else (1.0 if ss.dt is True else float(ss.dt))
+    dt = None if continuous else sample_time(ss)
 
     def result(value, w_c):
         if not return_frequency:

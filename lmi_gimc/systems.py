@@ -307,8 +307,7 @@ def frequency_response(sys, omega) -> np.ndarray:
     if is_continuous(sys):
         s = 1j * omega
     else:
-        dt = 1.0 if sys.dt is True else float(sys.dt)
-        s = np.exp(1j * omega * dt)
+        s = np.exp(1j * omega * sample_time(sys))
     if n == 0:
         return np.broadcast_to(D.astype(complex), (len(omega),) + D.shape).copy()
     if n >= SCHUR_MIN_STATES and len(omega) >= 2 * n:

@@ -11,12 +11,13 @@ from typing import Any
 import control as ct
 import numpy as np
 
+from ..bases import pole_magnitudes
 from ..norms import hinf_norm
 from ..systems import (
     as_statespace,
-    is_continuous,
     lft,
     poles,
+    sample_time,
     stability_margin,
 )
 from .certificates import Certificate, bounded_real_certificate
@@ -200,11 +201,7 @@ class Design:
         p = self.controller_poles
         if p.size == 0:
             return 0.0
-        if is_continuous(self.controller):
-            return float(np.max(np.abs(p)))
-        dt = 1.0 if self.controller.dt is True else float(self.controller.dt)
-        with np.errstate(divide="ignore"):
-            return float(np.max(np.abs(np.log(p.astype(complex))) / dt))
+        return float(np.max(pole_magnitudes(p, sample_time(self.controller))))
 
     @property
     def verified(self) -> bool:
