@@ -143,17 +143,11 @@ def gimc_closed_loop(G, G_N, K0, Q=None, *, k0_coprime: bool = False) -> ct.Stat
 def gimc_controller(G_N, K0, Q=None, *, k0_coprime: bool = False) -> ct.StateSpace:
     """The GIMC controller as one system: inputs ``[r (ny); y (ny)]``, output ``u (nu)``.
 
-    Its states are K0's, the internal model's (the observer of an unstable G_N) and Q's,
-    as in :func:`gimc_closed_loop`, which gives it on the static plant ``G = 0`` (then
-    ``y = d``).
+    Its blocks (:func:`gimc_blocks`: K0's side, the internal model or the observer of an
+    unstable G_N, and Q) connected by :func:`connect_gimc`, the path the sampled
+    controller of :func:`lmi_gimc.export.discrete_implementation` takes too.
     """
-    Ns = as_statespace(G_N, name="G_N")
-    ny, nu = Ns.noutputs, Ns.ninputs
-    zero = statespace(np.zeros((0, 0)), np.zeros((0, nu)), np.zeros((ny, 0)),
-                      np.zeros((ny, nu)), Ns.dt)
-    CL = gimc_closed_loop(zero, Ns, K0, Q, k0_coprime=k0_coprime)
-    return statespace(CL.A, np.asarray(CL.B)[:, :2 * ny], np.asarray(CL.C)[ny:ny + nu],
-                      np.asarray(CL.D)[ny:ny + nu, :2 * ny], Ns.dt)
+    return connect_gimc(*gimc_blocks(G_N, K0, Q, k0_coprime=k0_coprime))
 
 
 def gimc_blocks(G_N, K0, Q, *, k0_coprime: bool = False):
