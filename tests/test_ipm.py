@@ -3,6 +3,8 @@ same data, on random strictly feasible SDPs with every kind of variable and bloc
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -118,3 +120,24 @@ def test_primal_only_returns_a_primal_feasible_iterate_where_the_solve_does_not_
     for G0, Gk in ipm.dense_data(sdp):
         S = G0 + np.einsum("k,kij->ij", res["x"], Gk)
         assert np.linalg.eigvalsh((S + S.T) / 2)[0] >= -1e-7 * max(1.0, np.abs(G0).max())
+
+
+def _scaled(sdp: ipm.StructuredSDP, s: float) -> ipm.StructuredSDP:
+    """The program with every coefficient (not the constants) multiplied by ``s``."""
+    blocks = tuple(ipm.Block(b.G0, tuple(dataclasses.replace(t, c=t.c * s) for t in b.terms),
+                             b.scalars * s, None if b.dense is None else b.dense * s)
+                   for b in sdp.blocks)
+    return ipm.StructuredSDP(sdp.shapes, sdp.nscalar, blocks)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_structured_ipm_takes_the_same_path_when_the_coefficients_shrink(seed):
+    """Coefficients times s make x ↦ x/s and the dual ↦ dual/s: the dual start follows
+    (the rescaled γ passes of the LMI method have γ coefficients of 1e-4 and diverged
+    from a start of fixed size), so the iterations and the optimum do not change."""
+    sdp, q = _random_sdp(seed)
+    runs = [ipm.solve(_scaled(sdp, s), q) for s in (1e-2, 1e-3, 1e-4)]
+    assert all(r["status"] == "optimal" for r in runs)
+    assert len({r["report"]["iterations"] for r in runs}) == 1
+    values = [float(q @ r["x"]) * s for r, s in zip(runs, (1e-2, 1e-3, 1e-4), strict=True)]
+    assert max(values) - min(values) <= 1e-7 * max(1.0, abs(values[0]))

@@ -349,11 +349,19 @@ class _Iterate:
 
 
 def _start(sdp: StructuredSDP, q: np.ndarray) -> _Iterate:
-    """``x = 0``, ``Z = ζ I``, ``Y = η I``: ζ ten times the constants' largest entry,
-    η ten times the objective's (docs/lmi.md compares SDPT3's start)."""
+    """``x = 0``, ``Z = ζ I``, ``Y = η I``: ζ ten times the constants' largest entry (at
+    least 10); η ten times the largest of 1, the objective's entries and the ratios
+    ``|q_k| / |𝒜*(I)_k|`` over the coordinates that ``I`` reaches (above 1e-12 of the
+    largest): the size a multiple of ``I`` needs to meet those dual equations, so that
+    scaling the coefficients scales the dual start with the dual solution (docs/lmi.md,
+    "Structured interior point")."""
     scale_b = max([1.0] + [float(np.abs(b.G0).max(initial=0.0)) for b in sdp.blocks])
     zeta = 10.0 * scale_b
-    eta = 10.0 * max(1.0, float(np.abs(q).max(initial=0.0)))
+    reach = np.abs(_adjoint(sdp, [np.eye(b.G0.shape[0]) for b in sdp.blocks]))
+    need = np.abs(np.asarray(q, dtype=float))
+    seen = (reach > 1e-12 * reach.max(initial=0.0)) & (need > 0)
+    ratio = float((need[seen] / reach[seen]).max(initial=0.0))
+    eta = 10.0 * max(1.0, float(need.max(initial=0.0)), ratio)
     return _Iterate(np.zeros(sdp.nvar), [zeta * np.eye(b.G0.shape[0]) for b in sdp.blocks],
                     [eta * np.eye(b.G0.shape[0]) for b in sdp.blocks])
 
