@@ -132,9 +132,10 @@ def _scaled(sdp: ipm.StructuredSDP, s: float) -> ipm.StructuredSDP:
 
 @pytest.mark.parametrize("seed", range(3))
 def test_structured_ipm_takes_the_same_path_when_the_coefficients_shrink(seed):
-    """Coefficients times s make x ↦ x/s and the dual ↦ dual/s: the dual start follows
-    (the rescaled γ passes of the LMI method have γ coefficients of 1e-4 and diverged
-    from a start of fixed size), so the iterations and the optimum do not change."""
+    """Coefficients times s make x ↦ x/s and the dual ↦ dual/s, and the dual start
+    follows (the rescaled γ passes of the LMI method have γ coefficients of 1e-4;
+    docs/lmi.md, "Structured interior point"): the iterations and the optimum are the
+    same."""
     sdp, q = _random_sdp(seed)
     runs = [ipm.solve(_scaled(sdp, s), q) for s in (1e-2, 1e-3, 1e-4)]
     assert all(r["status"] == "optimal" for r in runs)
