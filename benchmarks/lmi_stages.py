@@ -8,8 +8,8 @@ stage (the rest of the synthesis time), the verification, and the Riccati design
     OPENBLAS_NUM_THREADS=1 python benchmarks/lmi_stages.py [--interface ipm] 12 16 24 32
 
 A size ``n:seed`` takes the scaling plant of that seed (default: seed = n);
-``--first-run-only`` runs the γ stage without its second run, to measure what that run
-buys (benchmarks/RESULTS.md, "What the second γ run buys").
+``--first-run-only`` designs with ``gamma_runs=1`` (the γ stage without its second run),
+to measure what that run buys (benchmarks/RESULTS.md, "What the second γ run buys").
 
 ``--interface`` is the LMI method's (``auto`` by default: the structured interior point
 from ``IPM_MIN_STATES`` states on, Clarabel below); the status column then counts the
@@ -28,7 +28,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from run import build_problem  # noqa: E402
 
 import lmi_gimc as lg  # noqa: E402
-import lmi_gimc.synthesis.lmi.gamma as gamma_stage  # noqa: E402
 
 
 def _passes(info) -> tuple[int, str, int, float, float]:
@@ -48,10 +47,10 @@ def _passes(info) -> tuple[int, str, int, float, float]:
     return len(passes), text, its, solve, idle
 
 
-def stage_row(n: int, seed: int, interface: str = "auto") -> str:
+def stage_row(n: int, seed: int, interface: str = "auto", gamma_runs: int = 2) -> str:
     P, ny, nu, _ = build_problem({"random": n, "seed": seed})
     t0 = time.perf_counter()
-    d = lg.hinfsyn(P, ny, nu, method="lmi", interface=interface)
+    d = lg.hinfsyn(P, ny, nu, method="lmi", interface=interface, gamma_runs=gamma_runs)
     t_lmi = time.perf_counter() - t0
     t0 = time.perf_counter()
     r = lg.hinfsyn(P, ny, nu, method="riccati")
@@ -64,28 +63,14 @@ def stage_row(n: int, seed: int, interface: str = "auto") -> str:
             f"{t_ric:.3f} | {gap:.1e} | {d.gamma_opt_accuracy / d.gamma_opt:.1e} |")
 
 
-def _first_run_only() -> None:
-    """The γ stage without its second run (rescaling the variables only): the second call
-    of ``_run_passes`` returns no passes."""
-    run_passes = gamma_stage._run_passes
-
-    def one_run(st, base, *, congruence, **kw):
-        if not congruence:
-            return {"passes": [], "solved": [], "lower": None, "last": {}, "first": None}
-        return run_passes(st, base, congruence=congruence, **kw)
-
-    gamma_stage._run_passes = one_run
-
-
 def main(argv) -> int:
     interface = "auto"
     if "--interface" in argv:
         i = argv.index("--interface")
         interface = argv[i + 1]
         argv = argv[:i] + argv[i + 2:]
-    if "--first-run-only" in argv:
-        argv = [a for a in argv if a != "--first-run-only"]
-        _first_run_only()
+    gamma_runs = 1 if "--first-run-only" in argv else 2
+    argv = [a for a in argv if a != "--first-run-only"]
     specs = [tuple(int(x) for x in a.split(":")) for a in argv] or [(12,), (16,), (24,)]
     print("| n | interface | LMI total (s) | γ_opt passes (status) | iterations | passes' "
           "solve (s) | of which passes moving γ < 1e-5 (s) | controller stage (s) | verify "
@@ -93,7 +78,7 @@ def main(argv) -> int:
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for spec in specs:
         n, seed = spec[0], spec[-1]
-        print(stage_row(n, seed=seed, interface=interface), flush=True)
+        print(stage_row(n, seed=seed, interface=interface, gamma_runs=gamma_runs), flush=True)
     return 0
 
 

@@ -92,3 +92,23 @@ def test_certified_bracket_of_a_20_state_plant_holds_the_riccati_optimum_tightly
     assert b["lower"] <= r.gamma_opt * (1 + SLACK) <= b["upper"] * (1 + 2 * SLACK)
     assert b["upper"] - b["lower"] <= 1.2e-5 * r.gamma_opt
     assert d.gamma_opt_accuracy <= 1.2e-5 * d.gamma_opt
+
+
+def test_one_gamma_run_skips_the_second_run_and_stays_honest():
+    P = _scaling_plant(16, 3)
+    d = _design(P, 2, 2, gamma_runs=1)
+    passes = d.info["gamma_passes"]
+    assert passes and not any(p.get("note", "").startswith("the first run's first pass")
+                              for p in passes)
+    assert d.stable and d.verified
+    r = lg.hinfsyn(P, 2, 2, method="riccati")
+    err = abs(d.gamma_opt - r.gamma_opt)
+    assert err <= 1e-5 * r.gamma_opt
+    assert err <= d.gamma_opt_accuracy + r.gamma_opt_accuracy
+    assert d.gamma_opt - d.gamma_opt_accuracy <= d.gamma * (1 + SLACK)
+
+
+@pytest.mark.parametrize("bad", [0, 3, True, 1.5])
+def test_gamma_runs_other_than_one_or_two_is_refused_by_name(bad):
+    with pytest.raises(lg.OptionError, match="gamma_runs must be 1 or 2"):
+        lg.hinfsyn(_scaling_plant(2, 0), 2, 2, method="lmi", gamma_runs=bad)

@@ -602,15 +602,16 @@ def _certified_candidate(cands: list[dict[str, Any]], lower: float, upper: float
 
 
 def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cache: bool,
-               max_passes: int, pass_rtol: float) -> dict[str, Any]:
+               max_passes: int, pass_rtol: float, n_runs: int = 2) -> dict[str, Any]:
     """γ_opt by the limit form and rescaling passes, bracketed by certified bounds (see
     the module docstring and docs/lmi.md).
 
     Passes start from equilibrated coordinates (:func:`_equilibrate`) and rescale the
     variables and the blocks' slacks; when the certified bounds are not within 1e-5
     relative, a second run rescales the variables only (its first pass is the first
-    run's). Each run's candidate is its last acceptable pass (:func:`_acceptable`), and
-    its upper bound that of :func:`_run_upper`; γ_opt is a candidate
+    run's; ``n_runs = 1``: no second run). Each run's candidate is its last acceptable
+    pass (:func:`_acceptable`), and its upper bound that of :func:`_run_upper`; γ_opt is a
+    candidate
     (:func:`_certified_candidate`) clipped into ``[lower, upper]``, and the accuracy its
     distance to the farther bound (at least ``max(pass_rtol, 1e-6)·γ``). Without both
     bounds the passes' own estimate (:func:`_select`) is used, widened to any bound
@@ -620,7 +621,7 @@ def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cac
     kw = dict(eps=eps, solver=solver, options=options, use_cache=use_cache)
     runs, lower, upper, ulogs = [], None, None, []
     bounds: dict[int, float | None] = {}
-    for congruence in (True, False):
+    for congruence in (True, False)[:n_runs]:
         first = runs[0]["first"] if runs else None
         run = _run_passes(st, base, congruence=congruence, max_passes=max_passes,
                           pass_rtol=pass_rtol, first=first, **kw)
@@ -721,14 +722,14 @@ class GammaStage:
 
 def gamma_stage(b: PlantBlocks, st: Structure, discrete: bool, *, solver: str,
                 solver_key: str, options: dict[str, Any], use_cache: bool,
-                max_passes: int, pass_rtol: float) -> GammaStage:
+                max_passes: int, pass_rtol: float, n_runs: int = 2) -> GammaStage:
     """γ_opt by :func:`gamma_opt_scaled`, retried once with :data:`_RETRY_OPTIONS` when
     Clarabel (``solver``) fails; the LMIs are non-strict (margin 0: γ_opt is an infimum).
 
     ``solver_key`` is the solver slot of :func:`lmi_gimc.synthesis.conic.get_sdp`.
     """
     common = dict(solver=solver_key, options=options, use_cache=use_cache)
-    g_kw = dict(eps=0.0, max_passes=max_passes, pass_rtol=pass_rtol)
+    g_kw = dict(eps=0.0, max_passes=max_passes, pass_rtol=pass_rtol, n_runs=n_runs)
     try:
         return GammaStage(gamma_opt_scaled(b, st, discrete, **g_kw, **common), None, options)
     except InfeasibleError:

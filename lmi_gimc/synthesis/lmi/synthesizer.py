@@ -14,7 +14,14 @@ import numpy as np
 
 from ...assumptions import check_assumptions
 from ...bilinear import bilinear_to_continuous, bilinear_to_discrete, tustin_alpha
-from ...errors import AssumptionError, InfeasibleError, LmiGimcError, SolverError, SystemError_
+from ...errors import (
+    AssumptionError,
+    InfeasibleError,
+    LmiGimcError,
+    OptionError,
+    SolverError,
+    SystemError_,
+)
 from ...systems import PlantBlocks, as_statespace, is_continuous, partition
 from ..conic import DEFAULT_SOLVER, DIRECT_CLARABEL, STRUCTURED_IPM, check_solver
 from ..conic import clear_cache as clear_sdp_cache
@@ -71,7 +78,8 @@ class LmiSynthesizer:
         ``"CLARABEL"`` by default.
     solver_options : dict, optional
         Passed to the solver (defaults: ``_DEFAULT_OPTIONS``).
-    backoff, gamma, scale, reduced_order_tol, eps, coupling_margin, max_passes, pass_rtol
+    backoff, gamma, scale, reduced_order_tol, eps, coupling_margin, max_passes, pass_rtol,
+    gamma_runs
         See :func:`hinfsyn_lmi`.
 
     Notes
@@ -89,7 +97,7 @@ class LmiSynthesizer:
                  reduced_order_tol: float = 1e-6, eps: float | None = None,
                  coupling_margin: float = 0.0, max_passes: int = 8,
                  pass_rtol: float = 1e-6, use_cache: bool = True, interface: str = "auto",
-                 discrete_route: str = "bilinear"):
+                 discrete_route: str = "bilinear", gamma_runs: int = 2):
         if dt_kind not in ("continuous", "discrete"):
             raise SystemError_(f"dt_kind must be 'continuous' or 'discrete', got {dt_kind!r}")
         self.dims = (int(n), int(nw), int(nu), int(nz), int(ny))
@@ -127,12 +135,16 @@ class LmiSynthesizer:
             raise LmiGimcError(f"discrete_route must be 'bilinear' or 'direct', got "
                                f"{discrete_route!r}")
         self.discrete_route = discrete_route
+        if gamma_runs not in (1, 2) or isinstance(gamma_runs, bool):
+            raise OptionError(f"gamma_runs must be 1 or 2, got {gamma_runs!r}")
+        self.gamma_runs = int(gamma_runs)
         #: the options again, for the continuous synthesizer of the bilinear route
         self._kwargs = dict(solver=solver, solver_options=solver_options, backoff=backoff,
                             gamma=gamma, scale=scale, reduced_order_tol=reduced_order_tol,
                             eps=eps, coupling_margin=coupling_margin,
                             max_passes=max_passes, pass_rtol=pass_rtol,
-                            use_cache=use_cache, interface=interface)
+                            use_cache=use_cache, interface=interface,
+                            gamma_runs=gamma_runs)
 
     @classmethod
     def for_plant(cls, P, nmeas: int, ncon: int, **options) -> LmiSynthesizer:
@@ -226,7 +238,7 @@ class LmiSynthesizer:
         gs = gamma_stage(dp.b, dp.structure, discrete, solver=self.solver,
                          solver_key=self._solver_key, options=self.solver_options,
                          use_cache=self.use_cache, max_passes=self.max_passes,
-                         pass_rtol=self.pass_rtol)
+                         pass_rtol=self.pass_rtol, n_runs=self.gamma_runs)
         g = gs.result
         stages: list[dict[str, Any]] = [dict(p) for p in g["passes"]]
         where = "scaled plant" if scale else "plant as given"
@@ -377,7 +389,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
                 reduced_order_tol: float = 1e-6, eps: float | None = None,
                 coupling_margin: float = 0.0, max_passes: int = 8, pass_rtol: float = 1e-6,
                 use_cache: bool = True, interface: str = "auto",
-                discrete_route: str = "bilinear") -> Design:
+                discrete_route: str = "bilinear", gamma_runs: int = 2) -> Design:
     """H∞ synthesis by bounded-real-lemma LMIs (elimination form); see the module docstring.
 
     Parameters
@@ -407,9 +419,8 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
         default 1e-9 (above the solvers' feasibility tolerance; the controller is verified
         independently anyway). The γ_opt LMIs are solved non-strictly.
     coupling_margin : float, default 0.0
-        ``κ − 1`` of the coupling ``[[R, κI], [κI, S]] ⪰ 0`` used for the controller
-        (elimination route). ``κ > 1`` keeps ``S − R⁻¹`` away from singular but excludes
-        reduced-order controllers and raises the reachable level.
+        ``κ − 1`` of the coupling ``[[R, κI], [κI, S]] ⪰ 0`` of the controller stage:
+        ``κ > 1`` keeps ``S − R⁻¹`` regular, excludes reduced orders, raises the level.
     max_passes, pass_rtol
         Rescaling passes of the γ_opt computation and their relative stopping tolerance.
     use_cache : bool, default True
@@ -420,11 +431,11 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
         where it does not finish); ``"auto"``: ``"ipm"`` from :data:`IPM_MIN_STATES`
         states on, else ``"direct"`` (docs/lmi.md). Other solvers go through cvxpy.
     discrete_route : {"bilinear", "direct"}, default "bilinear"
-        Discrete plants: ``"bilinear"`` designs on the Tustin continuous equivalent
-        (:mod:`lmi_gimc.bilinear`, ``α = 2/dt``; the same closed-loop norms) and maps the
-        controller back, falling back to the discrete LMIs when a map or the design
-        fails; ``"direct"`` uses the discrete LMIs (``A R Aᵀ − R``), which lose the slow
-        dynamics of plants sampled fast (poles at ``z = 1 − 1e-10``: ``A ≈ I``).
+        Discrete plants: ``"bilinear"`` designs on the Tustin equivalent (the same norms)
+        and maps the controller back, with the discrete LMIs as fallback; ``"direct"``:
+        the discrete LMIs, which lose the slow modes of plants sampled fast (docs/lmi.md).
+    gamma_runs : {1, 2}, default 2
+        ``1`` skips the γ stage's second run: less time, a wider stated accuracy (docs/lmi.md).
 
     Returns
     -------
@@ -449,5 +460,6 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
         P, nmeas, ncon, solver=solver, solver_options=solver_options, backoff=backoff,
         gamma=gamma, scale=scale, reduced_order_tol=reduced_order_tol, eps=eps,
         coupling_margin=coupling_margin, max_passes=max_passes, pass_rtol=pass_rtol,
-        use_cache=use_cache, interface=interface, discrete_route=discrete_route)
+        use_cache=use_cache, interface=interface, discrete_route=discrete_route,
+        gamma_runs=gamma_runs)
     return syn.solve(P, nmeas, ncon)
