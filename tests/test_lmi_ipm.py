@@ -108,7 +108,7 @@ def test_one_gamma_run_skips_the_second_run_and_stays_honest():
     assert d.gamma_opt - d.gamma_opt_accuracy <= d.gamma * (1 + SLACK)
 
 
-@pytest.mark.parametrize("bad", [0, 3, True, 1.5])
+@pytest.mark.parametrize("bad", [0, 3, True, 1.5, 2.0, np.True_, np.array([1, 2])])
 def test_gamma_runs_other_than_one_or_two_is_refused_by_name(bad):
     with pytest.raises(lg.OptionError, match="gamma_runs must be 1 or 2"):
         lg.hinfsyn(_scaling_plant(2, 0), 2, 2, method="lmi", gamma_runs=bad)

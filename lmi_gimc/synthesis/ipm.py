@@ -341,6 +341,11 @@ _STALLED_GAP = 1e-3
 _STALL = 5
 
 
+#: the largest ratio :func:`_start` takes (η ≤ 1e8, below the dual size of 1e10 that
+#: :func:`_classify` reads as divergence)
+_ETA_RATIO_MAX = 1e7
+
+
 @dataclass
 class _Iterate:
     x: np.ndarray
@@ -351,17 +356,18 @@ class _Iterate:
 def _start(sdp: StructuredSDP, q: np.ndarray) -> _Iterate:
     """``x = 0``, ``Z = ζ I``, ``Y = η I``: ζ ten times the constants' largest entry (at
     least 10); η ten times the largest of 1, the objective's entries and the ratios
-    ``|q_k| / |𝒜*(I)_k|`` over the coordinates that ``I`` reaches (above 1e-12 of the
-    largest): the size a multiple of ``I`` needs to meet those dual equations, so that
-    scaling the coefficients scales the dual start with the dual solution (docs/lmi.md,
-    "Structured interior point")."""
+    ``q_k / 𝒜*(I)_k`` of the coordinates where both have one sign and ``I`` reaches
+    above 1e-12 of its largest reach (at most :data:`_ETA_RATIO_MAX`): the size a
+    multiple of ``I`` needs to meet those dual equations, so that scaling the
+    coefficients scales the dual start with the dual solution (docs/lmi.md, "Structured
+    interior point")."""
     scale_b = max([1.0] + [float(np.abs(b.G0).max(initial=0.0)) for b in sdp.blocks])
     zeta = 10.0 * scale_b
-    reach = np.abs(_adjoint(sdp, [np.eye(b.G0.shape[0]) for b in sdp.blocks]))
-    need = np.abs(np.asarray(q, dtype=float))
-    seen = (reach > 1e-12 * reach.max(initial=0.0)) & (need > 0)
-    ratio = float((need[seen] / reach[seen]).max(initial=0.0))
-    eta = 10.0 * max(1.0, float(need.max(initial=0.0)), ratio)
+    reach = _adjoint(sdp, [np.eye(b.G0.shape[0]) for b in sdp.blocks])
+    need = np.asarray(q, dtype=float)
+    seen = (need * reach > 0) & (np.abs(reach) > 1e-12 * np.abs(reach).max(initial=0.0))
+    ratio = min(float((need[seen] / reach[seen]).max(initial=0.0)), _ETA_RATIO_MAX)
+    eta = 10.0 * max(1.0, float(np.abs(need).max(initial=0.0)), ratio)
     return _Iterate(np.zeros(sdp.nvar), [zeta * np.eye(b.G0.shape[0]) for b in sdp.blocks],
                     [eta * np.eye(b.G0.shape[0]) for b in sdp.blocks])
 

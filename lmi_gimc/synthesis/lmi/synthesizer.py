@@ -135,7 +135,8 @@ class LmiSynthesizer:
             raise LmiGimcError(f"discrete_route must be 'bilinear' or 'direct', got "
                                f"{discrete_route!r}")
         self.discrete_route = discrete_route
-        if gamma_runs not in (1, 2) or isinstance(gamma_runs, bool):
+        if (isinstance(gamma_runs, bool | np.bool_)
+                or not isinstance(gamma_runs, int | np.integer) or gamma_runs not in (1, 2)):
             raise OptionError(f"gamma_runs must be 1 or 2, got {gamma_runs!r}")
         self.gamma_runs = int(gamma_runs)
         #: the options again, for the continuous synthesizer of the bilinear route
@@ -435,7 +436,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, backoff: float = 0.01,
         and maps the controller back, with the discrete LMIs as fallback; ``"direct"``:
         the discrete LMIs, which lose the slow modes of plants sampled fast (docs/lmi.md).
     gamma_runs : {1, 2}, default 2
-        ``1`` skips the γ stage's second run: less time, a wider stated accuracy (docs/lmi.md).
+        ``1`` skips the γ stage's second run: faster; the accuracy may be wider (docs/lmi.md).
 
     Returns
     -------
