@@ -547,3 +547,18 @@ def test_solver_options_errors_and_accept_unknown(interface):
         assert str(err.value)
     d = hinfsyn_youla(seed_plant(0.1), 1, 1, solver_options={"accept_unknown": True}, **kw)
     assert d.stable and d.verified
+
+
+def test_singular_polish_takes_the_peaks_between_its_grid_points_and_keeps_a_small_q():
+    """The least-norm point presses σ̄ to the bound on the grid and can pass β(1 + tol)
+    between grid points; a second solve with those peaks is kept (population draw
+    100146, W2 empty: ‖θ‖ 7.3e4 unpolished, 34 polished)."""
+    from lmi_gimc.population import draw_population
+
+    p = next(p for p in draw_population(147, 1) if p.name.startswith("s100146"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="youla")
+    assert d.verified and d.info["polished"]
+    assert d.info["theta_norm"] < 1e3
+    assert d.gamma <= d.info["grid_bound"] * (1 + d.info["tol"])

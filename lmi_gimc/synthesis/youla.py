@@ -189,6 +189,8 @@ EXTENSION_RATIO = 3.0
 REGULARIZATION = 1e-3
 #: Relative slack on the grid bound of the least-norm polish (:func:`_polish`).
 POLISH_TOL = 2e-4
+#: Solves of the polish at most: the first, and one more on the grid with its peaks
+POLISH_SOLVES = 2
 
 
 # ---------------------------------------------------------------------------------------
@@ -2352,21 +2354,28 @@ def _polish(ctx: _Context, step: _Step) -> _Step:
     loop (a singular problem: ``D12 = 0``), where the interior-point solution has
     needlessly large coefficients (controller gains of 1e6 and more). Minimising ``‖θ‖₂``
     (the H2 norm of ``Q`` in the orthonormal basis) with ``σ̄ ≤ β(1 + POLISH_TOL)`` on the
-    same grid picks the smallest ``Q`` of the nearly optimal ones. Kept if its exact norm
-    still meets ``β(1 + tol)`` (or is no worse than the unpolished design's).
+    grid picks the smallest ``Q`` of the nearly optimal ones; its dense-grid peaks above
+    ``β(1 + tol)`` join the grid for a second solve (:data:`POLISH_SOLVES`). Kept if its
+    exact norm still meets ``β(1 + tol)`` (or is no worse than the unpolished design's).
     """
     compiled = [_compile_spec(s, i, ctx.param, step.basis, ctx.dt)
                 for i, s in enumerate(ctx.specs)]
-    base = _program(ctx, step.basis, compiled, step.grid)
-    bound = step.beta * (1 + POLISH_TOL)
-    prog = _Program(base.objective, True, base.compiled, base.hf, base.nth, bound)
-    sol = _solve(prog, ctx.solver, ctx.solver_options, ctx.interface)
-    if sol.theta is None:
-        return step
-    b = ctx.param.blocks
-    Theta = sol.theta.reshape(step.basis.n_functions, b.nu, b.ny)
     dd = _dense_data(ctx, step.basis, compiled)
-    sig = _dense_sigma(ctx, dd, Theta)
+    grid, b = step.grid, ctx.param.blocks
+    bound = step.beta * (1 + POLISH_TOL)
+    for _ in range(POLISH_SOLVES):
+        base = _program(ctx, step.basis, compiled, grid)
+        prog = _Program(base.objective, True, base.compiled, base.hf, base.nth, bound)
+        sol = _solve(prog, ctx.solver, ctx.solver_options, ctx.interface)
+        if sol.theta is None:
+            return step
+        Theta = sol.theta.reshape(step.basis.n_functions, b.nu, b.ny)
+        sig = _dense_sigma(ctx, dd, Theta)
+        # σ̄ pressed to the bound at many grid points can pass β(1 + tol) between them
+        peaks = ctx.dense[_local_maxima(sig, step.beta * (1 + ctx.tol), 10)]
+        if not peaks.size:
+            break
+        grid = _merge(grid, peaks)
     if not _hf_violations(ctx, dd, Theta):
         return step
     Q, K, ver, gamma, _ = _verify(ctx, step.basis, Theta, sig)
