@@ -2363,10 +2363,12 @@ def _polish(ctx: _Context, step: _Step) -> _Step:
     dd = _dense_data(ctx, step.basis, compiled)
     grid, b = step.grid, ctx.param.blocks
     bound = step.beta * (1 + POLISH_TOL)
+    spent = [0.0, 0.0, 0]  # build and solve time, retries of the polish's solves
     for _ in range(POLISH_SOLVES):
         base = _program(ctx, step.basis, compiled, grid)
         prog = _Program(base.objective, True, base.compiled, base.hf, base.nth, bound)
         sol = _solve(prog, ctx.solver, ctx.solver_options, ctx.interface)
+        spent = [spent[0] + sol.build_time, spent[1] + sol.solve_time, spent[2] + sol.retries]
         if sol.theta is None:
             return step
         Theta = sol.theta.reshape(step.basis.n_functions, b.nu, b.ny)
@@ -2387,8 +2389,8 @@ def _polish(ctx: _Context, step: _Step) -> _Step:
     converged = gamma <= step.beta * (1 + ctx.tol) and not misses
     polished = _Step(step.basis, sol.theta, step.beta, step.status, Q, K, ver, gamma,
                      float(sig.max()), step.grid, converged,
-                     step.stop_reason, step.history, step.build_time + sol.build_time,
-                     step.solve_time + sol.solve_time, step.retries + sol.retries)
+                     step.stop_reason, step.history, step.build_time + spent[0],
+                     step.solve_time + spent[1], step.retries + spent[2])
     polished.polished = float(np.linalg.norm(step.theta)), float(np.linalg.norm(sol.theta))
     return polished
 
