@@ -62,18 +62,23 @@ def test_ipm_interface_keeps_the_invariants_on_a_population(p):
         assert abs(d.gamma_opt - r.gamma_opt) <= acc + r.gamma_opt_accuracy
 
 
+def _assert_matches_riccati(d, P) -> None:
+    """Verified, γ_opt within 1e-5 of the Riccati optimum (the issue's requirement on
+    regular problems), and the stated accuracy honest."""
+    assert d.stable and d.verified
+    r = lg.hinfsyn(P, 2, 2, method="riccati")
+    err = abs(d.gamma_opt - r.gamma_opt)
+    assert err <= 1e-5 * r.gamma_opt
+    assert err <= d.gamma_opt_accuracy + r.gamma_opt_accuracy
+    assert d.gamma_opt - d.gamma_opt_accuracy <= d.gamma * (1 + SLACK)
+
+
 def test_ipm_design_of_a_20_state_plant_matches_riccati():
     P = _scaling_plant(16, 3)
     assert P.nstates == 20
     d = _design(P, 2, 2)  # interface="auto"
     assert d.info["interface"] == "ipm"
-    assert d.stable and d.verified
-    r = lg.hinfsyn(P, 2, 2, method="riccati")
-    err = abs(d.gamma_opt - r.gamma_opt)
-    # the issue's requirement on regular problems, and the stated accuracy honest
-    assert err <= 1e-5 * r.gamma_opt
-    assert err <= d.gamma_opt_accuracy + r.gamma_opt_accuracy
-    assert d.gamma_opt - d.gamma_opt_accuracy <= d.gamma * (1 + SLACK)
+    _assert_matches_riccati(d, P)
     # a second run starts from the first run's first pass, not from a new solve of it
     passes = d.info["gamma_passes"]
     reused = [p for p in passes if p.get("note", "").startswith("the first run's first pass")]
@@ -100,12 +105,7 @@ def test_one_gamma_run_skips_the_second_run_and_stays_honest():
     passes = d.info["gamma_passes"]
     assert passes and not any(p.get("note", "").startswith("the first run's first pass")
                               for p in passes)
-    assert d.stable and d.verified
-    r = lg.hinfsyn(P, 2, 2, method="riccati")
-    err = abs(d.gamma_opt - r.gamma_opt)
-    assert err <= 1e-5 * r.gamma_opt
-    assert err <= d.gamma_opt_accuracy + r.gamma_opt_accuracy
-    assert d.gamma_opt - d.gamma_opt_accuracy <= d.gamma * (1 + SLACK)
+    _assert_matches_riccati(d, P)
 
 
 @pytest.mark.parametrize("bad", [0, 3, True, 1.5, 2.0, np.True_, np.array([1, 2])])
