@@ -549,16 +549,20 @@ def test_solver_options_errors_and_accept_unknown(interface):
     assert d.stable and d.verified
 
 
-def test_singular_polish_takes_the_peaks_between_its_grid_points_and_keeps_a_small_q():
+@pytest.mark.parametrize(("draw", "theta_max"), [("s100146", 1e3), ("s100429", 1e4)])
+def test_singular_polish_takes_the_peaks_between_its_grid_points_and_keeps_a_small_q(
+        draw, theta_max):
     """The least-norm point presses σ̄ to the bound on the grid and can pass β(1 + tol)
-    between grid points; a second solve with those peaks is kept (population draw
-    100146, W2 empty: ‖θ‖ 7.3e4 unpolished, 34 polished)."""
+    between grid points; solves with those peaks added are kept (population draws with W2
+    empty: 100146 ‖θ‖ 7.3e4 unpolished, 34 after a second solve; 100429 8.1e5, 1.8e3
+    after more)."""
     from lmi_gimc.population import draw_population
 
-    p = next(p for p in draw_population(147, 1) if p.name.startswith("s100146"))
+    p = next(p for p in draw_population(int(draw[1:]) - 100000 + 1, 1)
+             if p.name.startswith(draw))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="youla")
     assert d.verified and d.info["polished"]
-    assert d.info["theta_norm"] < 1e3
+    assert d.info["theta_norm"] < theta_max
     assert d.gamma <= d.info["grid_bound"] * (1 + d.info["tol"])

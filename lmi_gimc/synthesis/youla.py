@@ -189,8 +189,8 @@ EXTENSION_RATIO = 3.0
 REGULARIZATION = 1e-3
 #: Relative slack on the grid bound of the least-norm polish (:func:`_polish`).
 POLISH_TOL = 2e-4
-#: Solves of the polish at most: the first, and one more on the grid with its peaks
-POLISH_SOLVES = 2
+#: Solves of the polish at most: the first, then again on the grid with its peaks added
+POLISH_SOLVES = 4
 
 
 # ---------------------------------------------------------------------------------------
@@ -2355,7 +2355,7 @@ def _polish(ctx: _Context, step: _Step) -> _Step:
     needlessly large coefficients (controller gains of 1e6 and more). Minimising ``‖θ‖₂``
     (the H2 norm of ``Q`` in the orthonormal basis) with ``σ̄ ≤ β(1 + POLISH_TOL)`` on the
     grid picks the smallest ``Q`` of the nearly optimal ones; its dense-grid peaks above
-    ``β(1 + tol)`` join the grid for a second solve (:data:`POLISH_SOLVES`). Kept if its
+    ``β(1 + tol)`` join the grid for another solve (:data:`POLISH_SOLVES` in all). Kept if its
     exact norm still meets ``β(1 + tol)`` (or is no worse than the unpolished design's).
     """
     compiled = [_compile_spec(s, i, ctx.param, step.basis, ctx.dt)
