@@ -288,7 +288,12 @@ def test_a_time_limit_stops_the_basis_growth_after_the_first_step_and_says_so():
     search = d.info["basis_search"]
     assert len(search.sizes) == 1
     assert search.stop_reason.startswith("time limit (0.001 s)")
-    assert d.stable and d.gamma == pytest.approx(search.gammas[0], rel=1e-6)
+    # the first step's design, or its least-norm polish (singular), no worse than tol
+    assert d.stable
+    if d.info["polished"]:
+        assert d.gamma <= search.gammas[0] * (1 + d.info["tol"])
+    else:
+        assert d.gamma == pytest.approx(search.gammas[0], rel=1e-6)
     ver = lg.verify_controller(p.plant, d.controller, p.nmeas, p.ncon)
     assert ver["stable"] and ver["gamma"] == pytest.approx(d.gamma, rel=1e-9)
 
