@@ -30,6 +30,7 @@ Pole sets for bases chosen from a problem
 stable_image(poles, dt)            unstable poles reflected into the stable region
 distinct_poles(poles, rtol)        one representative per cluster of nearby poles
 pole_magnitudes(poles, dt)         |p| (continuous) or the equivalent |log z|/dt (rad/s)
+fastest_pole(sys)                  the largest of a system's pole magnitudes (0: no poles)
 real_poles_at(magnitudes, dt)      stable real poles of given magnitudes (rad/s)
 """
 
@@ -42,12 +43,13 @@ import control as ct
 import numpy as np
 
 from .errors import SystemError_
-from .systems import statespace, step_responses
+from .systems import poles, sample_time, statespace, step_responses
 
 __all__ = [
     "stable_image",
     "distinct_poles",
     "pole_magnitudes",
+    "fastest_pole",
     "real_poles_at",
     "Basis",
     "Laguerre",
@@ -429,6 +431,13 @@ def pole_magnitudes(poles, dt: float = 0.0) -> np.ndarray:
         return np.abs(p)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.abs(np.log(p)) / _check_dt(dt)
+
+
+def fastest_pole(sys) -> float:
+    """Largest pole magnitude of ``sys`` in rad/s (:func:`pole_magnitudes`; 0 without
+    poles)."""
+    p = poles(sys)
+    return float(np.max(pole_magnitudes(p, sample_time(sys)))) if p.size else 0.0
 
 
 def real_poles_at(magnitudes, dt: float = 0.0) -> np.ndarray:

@@ -28,7 +28,7 @@ import control as ct
 import numpy as np
 import scipy.linalg as sla
 
-from .bases import pole_magnitudes
+from .bases import fastest_pole
 from .coprime import k0_injection, left_coprime
 from .errors import SystemError_
 from .norms import hinf_norm
@@ -39,7 +39,6 @@ from .systems import (
     is_continuous,
     is_stable,
     lft,
-    poles,
     sample_time,
     ss_matrices,
     statespace,
@@ -451,14 +450,6 @@ class Implementability:
                 for k, v in self.__dict__.items()}
 
 
-def _fastest(sys) -> float:
-    """Largest pole magnitude in rad/s (discrete: of the equivalent ``log(z)/dt``)."""
-    p = poles(sys)
-    if p.size == 0:
-        return 0.0
-    return float(np.max(pole_magnitudes(p, sample_time(sys))))
-
-
 def _hf_gain(sys) -> float:
     if is_continuous(sys):
         D = np.asarray(sys.D, dtype=float)
@@ -508,7 +499,7 @@ def implementability(controller, design_plant, *, peak_control: float,
         How the warnings name the controller.
     """
     C = as_statespace(controller, name=name)
-    fastest = _fastest(C)
+    fastest = fastest_pole(C)
     if not is_continuous(C):
         period = sample_time(C)
     else:
@@ -521,6 +512,6 @@ def implementability(controller, design_plant, *, peak_control: float,
         hf_gain=_hf_gain(C),
         hf_gain_reference=None if reference is None else _hf_gain(as_statespace(reference)),
         peak_gain=float(peak), peak_gain_frequency=float(w), fastest_pole=fastest,
-        plant_fastest_pole=_fastest(as_statespace(design_plant)), sample_time=period,
+        plant_fastest_pole=fastest_pole(as_statespace(design_plant)), sample_time=period,
         warnings=())
     return dataclasses.replace(f, warnings=_warnings(f))

@@ -549,17 +549,16 @@ def test_solver_options_errors_and_accept_unknown(interface):
     assert d.stable and d.verified
 
 
-@pytest.mark.parametrize(("draw", "theta_max"), [("s100146", 1e3), ("s100429", 1e4)])
+@pytest.mark.parametrize(("draw", "theta_max"), [(100146, 1e3), (100429, 1e4)])
 def test_singular_polish_takes_the_peaks_between_its_grid_points_and_keeps_a_small_q(
         draw, theta_max):
     """The least-norm point presses σ̄ to the bound on the grid and can pass β(1 + tol)
     between grid points; solves with those peaks added are kept (population draws with W2
     empty: 100146 ‖θ‖ 7.3e4 unpolished, 34 after a second solve; 100429 8.1e5, 1.8e3
     after more)."""
-    from lmi_gimc.population import draw_population
+    from lmi_gimc.population import draw_problem
 
-    p = next(p for p in draw_population(int(draw[1:]) - 100000 + 1, 1)
-             if p.name.startswith(draw))
+    p = draw_problem(draw)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         d = lg.hinfsyn(p.plant, p.nmeas, p.ncon, method="youla")

@@ -11,13 +11,12 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from ..bases import pole_magnitudes
+from ..bases import fastest_pole
 from ..norms import hinf_norm
 from ..systems import (
     as_statespace,
     lft,
     poles,
-    sample_time,
     stability_margin,
 )
 from .certificates import Certificate, bounded_real_certificate
@@ -198,10 +197,7 @@ class Design:
         For a discrete controller, the magnitude of the corresponding continuous pole
         ``|log(z)|/dt``.
         """
-        p = self.controller_poles
-        if p.size == 0:
-            return 0.0
-        return float(np.max(pole_magnitudes(p, sample_time(self.controller))))
+        return fastest_pole(self.controller)
 
     @property
     def verified(self) -> bool:

@@ -611,8 +611,7 @@ def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cac
     relative, a second run rescales the variables only (its first pass is the first
     run's; ``n_runs = 1``: no second run). Each run's candidate is its last acceptable
     pass (:func:`_acceptable`), and its upper bound that of :func:`_run_upper`; γ_opt is a
-    candidate
-    (:func:`_certified_candidate`) clipped into ``[lower, upper]``, and the accuracy its
+    candidate (:func:`_certified_candidate`) clipped into ``[lower, upper]``, and the accuracy its
     distance to the farther bound (at least ``max(pass_rtol, 1e-6)·γ``). Without both
     bounds the passes' own estimate (:func:`_select`) is used, widened to any bound
     there is."""
