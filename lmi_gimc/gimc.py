@@ -31,7 +31,7 @@ import scipy.linalg as sla
 from .bases import fastest_pole
 from .coprime import k0_injection, left_coprime
 from .errors import SystemError_
-from .norms import hinf_norm
+from .norms import hinf_norm, largest_singular_values
 from .serialize import json_number
 from .systems import (
     as_statespace,
@@ -345,7 +345,7 @@ class GimcLoop:
 def disturbance_rejection_db(loop: GimcLoop, omega) -> np.ndarray:
     """|T_yd(jω)| in dB at the nominal plant (largest singular value for MIMO)."""
     H = frequency_response(loop.maps()["yd"], omega)
-    s = np.linalg.svd(H, compute_uv=False)[:, 0]
+    s = largest_singular_values(H)
     with np.errstate(divide="ignore"):
         return 20 * np.log10(s)
 

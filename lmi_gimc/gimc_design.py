@@ -37,7 +37,7 @@ from .gimc import (
     robust_stability,
 )
 from .gimc_robust import RobustSpec, design_robust, robust_spec
-from .norms import hinf_norm
+from .norms import hinf_norm, largest_singular_values
 from .problem import Problem
 from .simulate import TimeResponse, simulate
 from .synthesis import METHODS, Design, hinfsyn
@@ -428,7 +428,7 @@ def _sigma_max(S: np.ndarray) -> np.ndarray:
     out = np.full(S.shape[0], np.nan)
     ok = np.all(np.isfinite(S), axis=(1, 2))
     if ok.any():
-        out[ok] = np.linalg.svd(S[ok], compute_uv=False)[:, 0]
+        out[ok] = largest_singular_values(S[ok])
     return out
 
 

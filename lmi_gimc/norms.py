@@ -31,7 +31,7 @@ import scipy.linalg as sla
 from .errors import LmiGimcError, OptionError, SystemError_
 from .systems import as_statespace, is_continuous, sample_time
 
-__all__ = ["hinf_norm", "hinf_norm_below", "sigma_max"]
+__all__ = ["hinf_norm", "hinf_norm_below", "largest_singular_values", "sigma_max"]
 
 _MAX_ITER = 100
 _SCREEN_KEEP = 48  # screened candidates evaluated exactly
@@ -55,10 +55,36 @@ def sigma_max(A, B, C, D, omega) -> np.ndarray:
     return _smax_of(G)
 
 
-def _smax_of(G: np.ndarray) -> np.ndarray:
-    if G.shape[1] == 1 or G.shape[2] == 1:
+def largest_singular_values(G: np.ndarray) -> np.ndarray:
+    """σ̄ of each matrix of a stack ``G`` of shape ``(N, p, m)``.
+
+    A row or column is measured by its 2-norm; a stack with two rows or two columns by
+    the closed form ``σ̄² = (a + c)/2 + √(((a − c)/2)² + |b|²)`` of its 2×2 Gram matrix
+    ``[[a, b], [b̄, c]]``, each matrix first scaled by its largest entry (every term is
+    nonnegative, so the value is accurate to a few ulps, as an SVD's); others (and any
+    stack with a non-finite entry) by an SVD.
+    """
+    G = np.asarray(G)
+    N, p, m = G.shape
+    if p == 1 or m == 1:
         return np.sqrt(np.sum(np.abs(G) ** 2, axis=(1, 2)))
-    return np.linalg.svd(G, compute_uv=False)[:, 0]
+    if min(p, m) != 2 or not np.isfinite(G).all():
+        return np.linalg.svd(G, compute_uv=False)[:, 0]
+    if m != 2:
+        G = np.swapaxes(G, 1, 2)
+    scale = np.max(np.abs(G), axis=(1, 2))
+    safe = np.where(scale > 0, scale, 1.0)
+    G = G / safe[:, None, None]
+    g0, g1 = G[:, :, 0], G[:, :, 1]
+    a = np.sum(g0.real**2 + g0.imag**2, axis=1)
+    c = np.sum(g1.real**2 + g1.imag**2, axis=1)
+    b = np.sum(np.conj(g0) * g1, axis=1)
+    h = 0.5 * (a - c)
+    return safe * np.sqrt(0.5 * (a + c) + np.sqrt(h * h + (b.real**2 + b.imag**2)))
+
+
+def _smax_of(G: np.ndarray) -> np.ndarray:
+    return largest_singular_values(G)
 
 
 def _screen(A, B, C, D, omega) -> np.ndarray:
@@ -154,12 +180,15 @@ def _imaginary_eigs(A, B, C, D, gamma) -> np.ndarray:
     alpha = math.sqrt(nc / nb) if nb > 0 and nc > 0 else 1.0
     sg = math.sqrt(gamma)
     B, C, D = B * (alpha / sg), C / (alpha * sg), D / gamma
-    M = np.block([
-        [A, np.zeros((n, n)), B, np.zeros((n, p))],
-        [np.zeros((n, n)), -A.T, np.zeros((n, m)), -C.T],
-        [C, np.zeros((p, n)), D, -np.eye(p)],
-        [np.zeros((m, n)), B.T, -np.eye(m), D.T],
-    ])
+    # columns (x, adjoint state, v, u); rows (x, adjoint state, G v = γ u, Gᴴ u = γ v)
+    x, a = slice(0, n), slice(n, 2 * n)
+    v, u = slice(2 * n, 2 * n + m), slice(2 * n + m, None)
+    out, inp = slice(2 * n, 2 * n + p), slice(2 * n + p, None)
+    M = np.zeros((2 * n + m + p, 2 * n + m + p))
+    M[x, x], M[x, v] = A, B
+    M[a, a], M[a, u] = -A.T, -C.T
+    M[out, x], M[out, v], M[out, u] = C, D, -np.eye(p)
+    M[inp, a], M[inp, v], M[inp, u] = B.T, -np.eye(m), D.T
     E = np.zeros_like(M)
     E[:2 * n, :2 * n] = np.eye(2 * n)
     with np.errstate(all="ignore"):
@@ -193,11 +222,12 @@ def _balanced(A, B, C):
     return A / scale[:, None] * scale[None, :], B / scale[:, None], C * scale[None, :]
 
 
-def _start(A, B, C, D, lam, smax) -> tuple[float, float]:
-    """Lower bound ``(σ̄, ω)`` from ω = 0, ∞, the pole frequencies and a sweep over the
-    pole magnitudes (and around each pole), screened through the Schur form; the
+def _start(A, B, C, D, lam, smax) -> tuple[float, float, float, float]:
+    """Lower bound ``(σ̄, ω, ω₋, ω₊)`` from ω = 0, ∞, the pole frequencies and a sweep over
+    the pole magnitudes (and around each pole), screened through the Schur form; the
     :data:`_SCREEN_KEEP` best screened candidates are evaluated exactly, so the bound is
-    an attained value of σ̄."""
+    an attained value of σ̄; ``ω₋, ω₊`` are the candidates next to ω (the interval its
+    peak lies in)."""
     mags = np.abs(lam)
     mags = mags[np.isfinite(mags) & (mags > 0)]
     sweep = (np.logspace(np.log10(mags.min()) - 2, np.log10(mags.max()) + 2, 160)
@@ -212,11 +242,12 @@ def _start(A, B, C, D, lam, smax) -> tuple[float, float]:
             close = np.argsort(sv)[-_SCREEN_KEEP:]  # the screen errs: keep the best few
     vals = smax(cand[close])
     k = int(np.argmax(vals))
-    gamma_lb, w_peak = float(vals[k]), float(cand[close[k]])
+    gamma_lb, j = float(vals[k]), int(close[k])
     d_norm = float(np.linalg.norm(D, 2))
     if d_norm >= gamma_lb:
-        return d_norm, math.inf
-    return gamma_lb, w_peak
+        return d_norm, math.inf, math.inf, math.inf
+    hi = float(cand[j + 1]) if j + 1 < cand.size else 2.0 * float(cand[j]) + 1.0
+    return gamma_lb, float(cand[j]), float(cand[max(j - 1, 0)]), hi
 
 
 def _raise_bound(A, B, C, D, smax, gamma_lb: float, w_peak: float, tol: float):
@@ -251,10 +282,13 @@ def _continuous_norm(A, B, C, D, lam, tol: float) -> tuple[float, float]:
     def smax(w):
         return sigma_max(A, B, C, D, w)
 
-    gamma_lb, w_peak = _start(A, B, C, D, lam, smax)
+    gamma_lb, w_peak, lo, hi = _start(A, B, C, D, lam, smax)
     if gamma_lb == 0.0:
         return 0.0, 0.0
     if math.isfinite(w_peak):
+        # the interval between the neighbouring candidates, then the polish around the best
+        w_peak, gamma_lb = _refine(smax, w_peak, gamma_lb, lo, hi, half=math.inf,
+                                   ftol=0.1 * tol)
         w_peak, gamma_lb = _refine(smax, w_peak, gamma_lb, 0.0, math.inf, ftol=0.1 * tol)
     for _ in range(_MAX_ITER):
         gamma_lb, w_peak, done = _raise_bound(A, B, C, D, smax, gamma_lb, w_peak, tol)

@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .gimc import GimcLoop  # noqa: E402
+from .norms import largest_singular_values  # noqa: E402
 from .systems import as_statespace, frequency_response  # noqa: E402
 
 __all__ = [
@@ -46,7 +47,7 @@ def _ax(ax, figsize=(7.0, 4.2)):
 
 def _mag_db(sys, omega):
     H = frequency_response(sys, omega)
-    s = np.linalg.svd(H, compute_uv=False)[:, 0]
+    s = largest_singular_values(H)
     with np.errstate(divide="ignore"):
         return 20 * np.log10(s)
 

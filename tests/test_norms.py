@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from lmi_gimc import ImproperSystemError, frequency_response, hinf_norm
-from lmi_gimc.norms import hinf_norm_below
+from lmi_gimc.norms import hinf_norm_below, largest_singular_values
 
 # The issue asks for 1e-9 relative agreement with closed forms; the algorithm certifies
 # ‖G‖ ∈ [value, value(1 + 2 tol)] with tol = 1e-10, and the polished peak is limited only by
@@ -435,3 +435,26 @@ def test_frequency_response_of_large_systems_against_python_control(kind):
     ref = np.array([np.atleast_2d(sys(p)) for p in pts]).reshape(got.shape)
     scale = np.abs(ref).max(axis=(1, 2))[:, None, None]
     assert np.max(np.abs(got - ref) / scale) <= 1e-10
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_largest_singular_values_match_the_svd(seed):
+    # The closed form for stacks with two rows or two columns adds nonnegative terms
+    # only, so it holds to a few ulps of the SVD's σ̄ over 400 decades of scale, on
+    # rank-one stacks and on columns 1e9 apart; other shapes go through the SVD itself.
+    rng = np.random.default_rng(seed)
+    worst = 0.0
+    for trial in range(300):
+        p, m = [(2, int(rng.integers(2, 7))), (int(rng.integers(2, 7)), 2),
+                (int(rng.integers(3, 6)), 3), (1, int(rng.integers(1, 5)))][trial % 4]
+        G = rng.standard_normal((6, p, m)) + 1j * rng.standard_normal((6, p, m))
+        if trial % 3 == 0:
+            G = rng.standard_normal((6, p, 1)) @ rng.standard_normal((6, 1, m)) + 0j
+        if trial % 5 == 0:
+            G[:, :, 0] *= 1e-9
+        G *= 10.0 ** rng.uniform(-150, 150)
+        exact = np.linalg.svd(G, compute_uv=False)[:, 0]
+        worst = max(worst, float(np.max(np.abs(largest_singular_values(G) - exact)
+                                        / exact)))
+    assert worst < 4e-15
+    assert np.array_equal(largest_singular_values(np.zeros((3, 4, 2))), np.zeros(3))

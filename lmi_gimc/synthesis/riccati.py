@@ -27,7 +27,8 @@ loop ``lft(P, K)``; ``m1 = dim w``, ``m2 = dim u``, ``p1 = dim z``, ``p2 = dim y
    the decision.
 5. *γ search*: a safeguarded secant or inverse quadratic iteration on the margins of the
    test (``1 − ρ/γ²``, the smallest singular values of the Riccati bases, the squared
-   axis distances: each tends to zero linearly at its own boundary), bracketed by γ that
+   axis distances: each tends to zero linearly at its own boundary) as functions of
+   ``γ⁻²`` (the Riccati data are affine in it), bracketed by γ that
    failed and γ that passed, with bisection when it stalls, until
    ``hi − lo ≤ gtol·hi``. ``gamma_opt`` is the smallest γ that passed,
    ``gamma_opt_accuracy = hi − lo``.
@@ -76,12 +77,11 @@ from ..errors import (
     SystemError_,
     VerificationError,
 )
-from ..norms import hinf_norm, hinf_norm_below
+from ..norms import hinf_norm, hinf_norm_below, sigma_max
 from ..systems import (
     PlantBlocks,
     as_statespace,
     balance_states,
-    frequency_response,
     is_continuous,
     lft,
     partition,
@@ -117,7 +117,8 @@ _EPS = float(np.finfo(float).eps)
 SIGMA_FLOOR = 1.0
 #: relative step above γ_opt of the controller whose verified norm bounds the optimum
 PROBE_STEP = 1e-6
-#: relative room above the largest σ̄ a failed probe test found, for its second test
+#: relative room above the probe's level, and above the largest σ̄ a failed probe test
+#: found, for its second test
 PROBE_MISS = 1e-7
 
 
@@ -268,6 +269,16 @@ class _Normalized:
         """``(Aᵀ, Cᵀ, B1ᵀ, D•1ᵀ)`` of the Y equation (the X equation of the dual)."""
         return (self.A.T, np.vstack([self.C1, self.C2]).T, self.B1.T,
                 np.vstack([self.D11, self.D21]).T)
+
+    @cached_property
+    def x_products(self):
+        """:func:`_products` of the X equation's data."""
+        return _products(*self.x_data)
+
+    @cached_property
+    def y_products(self):
+        """:func:`_products` of the Y equation's data."""
+        return _products(*self.y_data)
 
     @cached_property
     def c1_scale(self) -> float:
@@ -483,23 +494,31 @@ def gamma_lower_bound(P, nmeas: int, ncon: int) -> dict[str, Any]:
 # ---------------------------------------------------------------------------------------
 # The γ test
 # ---------------------------------------------------------------------------------------
-def _hamiltonian(A, B, C1, D1, gamma: float, mw: int):
+def _hamiltonian(A, B, C1, D1, gamma: float, mw: int, products=None):
     """``(Â, R, Q)`` of the X equation ``ÂᵀX + XÂ + XRX + Q = 0`` of [ZDG96, Thm 17.1].
 
     ``D1 = [D11, D12]`` (rows of z), ``B = [B1, B2]``, ``mw`` the number of w columns;
     with ``R̄ = D1ᵀD1 − diag(γ²I, 0)``: ``Â = A − B R̄⁻¹ D1ᵀC1``, ``R = −B R̄⁻¹ Bᵀ``,
     ``Q = C1ᵀ(I − D1 R̄⁻¹ D1ᵀ)C1``. The Y equation is the same on the dual data. ``R̄`` is
-    invertible above the Parrott bound (condition (i)).
+    invertible above the Parrott bound (condition (i)). ``products``: those of
+    :func:`_products` for this data, computed once per equation.
     """
     n = A.shape[0]
-    Rbar = D1.T @ D1
+    DtD, rhs, CtC, CtD = products if products is not None else _products(A, B, C1, D1)
+    Rbar = DtD.copy()
     Rbar[:mw, :mw] -= gamma**2 * np.eye(mw)
-    sol = np.linalg.solve(Rbar, np.hstack([D1.T @ C1, B.T]))
+    sol = np.linalg.solve(Rbar, rhs)
     RiS, RiB = sol[:, :n], sol[:, n:]
     Ahat = A - B @ RiS
     R = -B @ RiB
-    Q = C1.T @ C1 - C1.T @ D1 @ RiS
+    Q = CtC - CtD @ RiS
     return Ahat, 0.5 * (R + R.T), 0.5 * (Q + Q.T)
+
+
+def _products(A, B, C1, D1):
+    """The γ-independent products of :func:`_hamiltonian`: ``(D1ᵀD1, [D1ᵀC1, Bᵀ], C1ᵀC1,
+    C1ᵀD1)``."""
+    return D1.T @ D1, np.hstack([D1.T @ C1, B.T]), C1.T @ C1, C1.T @ D1
 
 
 @dataclass
@@ -538,10 +557,11 @@ def _care_diag(s: CareSolution) -> dict[str, Any]:
 
 def _solve_side(nrm: _Normalized, side: str, gamma: float):
     """The X (``side="X"``) or Y equation at γ: ``(solution or None, reason, care)``."""
-    data, mw, q_scale = ((nrm.x_data, nrm.m1, nrm.c1_scale) if side == "X"
-                         else (nrm.y_data, nrm.p1, nrm.b1_scale))
+    data, mw, q_scale, prod = ((nrm.x_data, nrm.m1, nrm.c1_scale, nrm.x_products)
+                               if side == "X" else
+                               (nrm.y_data, nrm.p1, nrm.b1_scale, nrm.y_products))
     try:
-        h = _hamiltonian(*data, gamma, mw)
+        h = _hamiltonian(*data, gamma, mw, prod)
     except np.linalg.LinAlgError:
         return None, "R is singular", None
     s = solve_care(*h, q_scale=q_scale, deflation=nrm.deflations.get(side))
@@ -666,26 +686,33 @@ class _Search:
     note: str = ""
 
 
+def _gamma_of(s: float) -> float:
+    """γ of the interpolation variable ``s = γ⁻²`` (``inf`` for ``s ≤ 0``)."""
+    return s ** -0.5 if s > 0 else math.inf
+
+
 def _secant(a: _Test, b: _Test, key: str) -> float | None:
-    """Root of the line through the margin ``key`` at two tests (None if flat/missing)."""
+    """Root of the line through the margin ``key`` at two tests, in ``s = γ⁻²`` (the
+    Riccati data are affine in it), or None if flat/missing."""
     ma, mb = a.margins.get(key), b.margins.get(key)
     if ma is None or mb is None or ma == mb or not (math.isfinite(ma) and math.isfinite(mb)):
         return None
-    return b.gamma - mb * (a.gamma - b.gamma) / (ma - mb)
+    sa, sb = a.gamma ** -2, b.gamma ** -2
+    return _gamma_of(sb - mb * (sa - sb) / (ma - mb))
 
 
 def _inverse_quadratic(tests: list[_Test], key: str) -> float | None:
-    """γ where the quadratic through three ``(margin, γ)`` points meets margin 0 (None if
-    two margins coincide)."""
+    """γ where the quadratic through three ``(margin, γ⁻²)`` points meets margin 0 (None
+    if two margins coincide)."""
     m = [t.margins[key] for t in tests]
-    g = [t.gamma for t in tests]
+    s = [t.gamma ** -2 for t in tests]
     if len(set(m)) < 3 or not all(math.isfinite(v) for v in m):
         return None
     r = 0.0
     for i in range(3):
         j, k = (i + 1) % 3, (i + 2) % 3
-        r += g[i] * m[j] * m[k] / ((m[i] - m[j]) * (m[i] - m[k]))
-    return r
+        r += s[i] * m[j] * m[k] / ((m[i] - m[j]) * (m[i] - m[k]))
+    return _gamma_of(r)
 
 
 def _feasible_side_root(feasible: list[_Test]) -> float | None:
@@ -724,7 +751,8 @@ def _candidate(lo_t: _Test | None, hi_t: _Test, history: list[_Test],
             return r
         m_lo, m_hi = min(lo_t.margins[key], 0.0), max(hi_t.margins[key], 0.0)
         if m_hi > m_lo:
-            return lo_t.gamma - m_lo * (hi_t.gamma - lo_t.gamma) / (m_hi - m_lo)
+            s_lo, s_hi = lo_t.gamma ** -2, hi_t.gamma ** -2
+            return _gamma_of(s_lo - m_lo * (s_hi - s_lo) / (m_hi - m_lo))
     return _feasible_side_root(feasible)
 
 
@@ -757,17 +785,26 @@ def _upper_start(nrm: _Normalized, lo: float) -> float:
     Kh2 = _h2_controller(nrm)
     peak = 0.0
     if Kh2 is not None:
-        CL = lft(nrm.plant_without_d22(), statespace(*Kh2, 0), nrm.p2, nrm.m2)
-        lam = np.abs(np.linalg.eigvals(CL.A)) if CL.nstates else np.ones(1)
+        A, B, C, D = _h2_loop(nrm, Kh2)
+        lam = np.abs(np.linalg.eigvals(A)) if A.size else np.ones(1)
         lam = lam[lam > 0] if np.any(lam > 0) else np.ones(1)
         w = np.logspace(math.log10(lam.min()) - 1, math.log10(lam.max()) + 1, 24)
         with np.errstate(all="ignore"):
-            G = frequency_response(CL, np.concatenate([[0.0], w]))
-            peak = float(np.nanmax(np.linalg.norm(G, 2, axis=(1, 2))))
-        peak = max(peak, float(np.linalg.norm(np.asarray(CL.D), 2)))
+            peak = float(np.nanmax(sigma_max(A, B, C, D, np.concatenate([[0.0], w]))))
+        peak = max(peak, float(np.linalg.norm(D, 2)))
     if not (math.isfinite(peak) and peak > 0):
         peak = 1.0
     return max(1.05 * peak, 1.01 * lo)
+
+
+def _h2_loop(nrm: _Normalized, K):
+    """``(A, B, C, D)`` of the normalised plant (D22 = 0) in a loop with the strictly
+    proper controller ``K = (AK, BK, CK, 0)`` of :func:`_h2_controller`."""
+    AK, BK, CK, _ = K
+    A = np.block([[nrm.A, nrm.B2 @ CK], [BK @ nrm.C2, AK]])
+    B = np.vstack([nrm.B1, BK @ nrm.D21])
+    C = np.hstack([nrm.C1, nrm.D12 @ CK])
+    return A, B, C, nrm.D11
 
 
 def _feasible_upper(nrm: _Normalized, lo: float):
@@ -1308,21 +1345,23 @@ def _controller(nrm: _Normalized, t: _Test):
 
 
 def _probe(P, nmeas: int, ncon: int, nrm: _Normalized, level: float, lower: float) -> float:
-    """A verified bound on the norm of the central controller at ``level``: ``level``
-    itself when the loop is stable with norm below it and not below ``lower·(1 − 1e-9)``
-    (:func:`hinf_norm_below` at both); when the norm is above it, the σ̄ found there times
-    ``1 + PROBE_MISS`` if the norm is below that (a second test); else the exact norm
-    (``inf`` if none)."""
+    """A verified bound on the norm of the central controller at ``level``:
+    ``level·(1 + PROBE_MISS)`` when the loop is stable with norm below that and not below
+    ``lower·(1 − 1e-9)`` (:func:`hinf_norm_below` at both; the room covers the rounding
+    by which a central controller misses its own level); when the norm is above it, the
+    σ̄ found there times ``1 + PROBE_MISS`` if the norm is below that (a second test);
+    else the exact norm (``inf`` if none)."""
     t = _test(nrm, level)
     if not t.ok:
         return math.inf
     try:
         K = _controller(nrm, t)[0]
         CL = lft(P, K, nmeas, ncon)
-        below, attained = hinf_norm_below(CL, level)
+        bound = level * (1.0 + PROBE_MISS)
+        below, attained = hinf_norm_below(CL, bound)
         floor = lower * (1.0 - 1e-9)
         if below and (attained >= floor or not hinf_norm_below(CL, floor)[0]):
-            return level
+            return bound
         if not below and math.isfinite(attained):
             top = attained * (1.0 + PROBE_MISS)
             if hinf_norm_below(CL, top)[0]:

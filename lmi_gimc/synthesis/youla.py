@@ -120,6 +120,7 @@ from ..bases import (
     step_response_ss,
 )
 from ..errors import InfeasibleError, ProblemError, SolverError, SystemError_
+from ..norms import largest_singular_values
 from ..systems import (
     PlantBlocks,
     as_statespace,
@@ -553,9 +554,7 @@ def _local_maxima(values: np.ndarray, level: float, k: int) -> np.ndarray:
 
 
 def _sigma(R: np.ndarray) -> np.ndarray:
-    if R.shape[1] == 1 or R.shape[2] == 1:
-        return np.sqrt(np.sum(np.abs(R) ** 2, axis=(1, 2)))
-    return np.linalg.svd(R, compute_uv=False)[:, 0]
+    return largest_singular_values(R)
 
 
 def _check_grid(grid, dt: float) -> np.ndarray:
@@ -749,7 +748,7 @@ def _gain_scales(A, B, C, D, dt: float, omega: np.ndarray) -> tuple[float, float
     if B.shape[1] == 0 or C.shape[0] == 0:
         return 1.0, 1.0
     R = _response(statespace(A, B, C, D, dt), omega)
-    s = np.linalg.svd(R, compute_uv=False)[:, 0]
+    s = largest_singular_values(R)
     s = s[np.isfinite(s) & (s > 0)]
     if not s.size:
         return 1.0, 1.0
