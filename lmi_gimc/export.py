@@ -33,7 +33,7 @@ import numpy as np
 from .coprime import left_coprime
 from .errors import LmiGimcError
 from .gimc import connect_gimc, feedback_loop, gimc_blocks, sampled_residual_generator
-from .norms import hinf_norm
+from .norms import hinf_norm, largest_singular_values
 from .systems import (
     analysis_grid,
     as_statespace,
@@ -402,7 +402,7 @@ def _sampled_gimc_loop(result, dt: float, method: str, w0: float | None) -> dict
     ny = Gd.noutputs
     diff = (frequency_response(loop, w)[:, :ny] - frequency_response(
         feedback_loop(Gd, Cpi), w)[:, :ny])
-    dev = float(np.max(np.linalg.norm(diff, 2, axis=(1, 2))))
+    dev = float(np.max(largest_singular_values(diff)))
     return {"loop_controller": Cd, "loop_stable": True, "tracking_deviation": dev}
 
 

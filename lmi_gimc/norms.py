@@ -52,7 +52,7 @@ def sigma_max(A, B, C, D, omega) -> np.ndarray:
         M = 1j * omega[:, None, None] * np.eye(n)[None] - A[None]
         X = np.linalg.solve(M, np.broadcast_to(B.astype(complex), (len(omega),) + B.shape))
         G = C[None] @ X + D[None]
-    return _smax_of(G)
+    return largest_singular_values(G)
 
 
 def largest_singular_values(G: np.ndarray) -> np.ndarray:
@@ -83,10 +83,6 @@ def largest_singular_values(G: np.ndarray) -> np.ndarray:
     return safe * np.sqrt(0.5 * (a + c) + np.sqrt(h * h + (b.real**2 + b.imag**2)))
 
 
-def _smax_of(G: np.ndarray) -> np.ndarray:
-    return largest_singular_values(G)
-
-
 def _screen(A, B, C, D, omega) -> np.ndarray:
     """σ̄ at many frequencies through one complex Schur form ``A = Z T Zᴴ``: a triangular
     back substitution over the ``n`` rows, vectorised over frequencies and inputs.
@@ -109,7 +105,7 @@ def _screen(A, B, C, D, omega) -> np.ndarray:
         for i in range(n - 2, -1, -1):
             X[i] = (rhs[i] + T[i, i + 1:] @ X[i + 1:]) * inv[i]
         G = (Ct @ X).reshape(p, N, m).transpose(1, 0, 2) + D[None]
-    vals = _smax_of(G)
+    vals = largest_singular_values(G)
     return np.where(np.isfinite(vals), vals, -np.inf)
 
 
@@ -226,8 +222,8 @@ def _start(A, B, C, D, lam, smax) -> tuple[float, float, float, float]:
     """Lower bound ``(σ̄, ω, ω₋, ω₊)`` from ω = 0, ∞, the pole frequencies and a sweep over
     the pole magnitudes (and around each pole), screened through the Schur form; the
     :data:`_SCREEN_KEEP` best screened candidates are evaluated exactly, so the bound is
-    an attained value of σ̄; ``ω₋, ω₊`` are the candidates next to ω (the interval its
-    peak lies in)."""
+    an attained value of σ̄; ``ω₋, ω₊`` are the candidates next to ω (where its peak is
+    expected; ``2ω + 1`` above the last)."""
     mags = np.abs(lam)
     mags = mags[np.isfinite(mags) & (mags > 0)]
     sweep = (np.logspace(np.log10(mags.min()) - 2, np.log10(mags.max()) + 2, 160)

@@ -440,7 +440,7 @@ def test_frequency_response_of_large_systems_against_python_control(kind):
 @pytest.mark.parametrize("seed", range(4))
 def test_largest_singular_values_match_the_svd(seed):
     # The closed form for stacks with two rows or two columns adds nonnegative terms
-    # only, so it holds to a few ulps of the SVD's σ̄ over 400 decades of scale, on
+    # only, so it holds to a few ulps of the SVD's σ̄ over 300 decades of scale, on
     # rank-one stacks and on columns 1e9 apart; other shapes go through the SVD itself.
     rng = np.random.default_rng(seed)
     worst = 0.0

@@ -28,7 +28,7 @@ loop ``lft(P, K)``; ``m1 = dim w``, ``m2 = dim u``, ``p1 = dim z``, ``p2 = dim y
 5. *γ search*: a safeguarded secant or inverse quadratic iteration on the margins of the
    test (``1 − ρ/γ²``, the smallest singular values of the Riccati bases, the squared
    axis distances: each tends to zero linearly at its own boundary) as functions of
-   ``γ⁻²`` (the Riccati data are affine in it), bracketed by γ that
+   ``γ⁻²`` (the Riccati data are affine in it when D11 = 0), bracketed by γ that
    failed and γ that passed, with bisection when it stalls, until
    ``hi − lo ≤ gtol·hi``. ``gamma_opt`` is the smallest γ that passed,
    ``gamma_opt_accuracy = hi − lo``.
@@ -693,7 +693,7 @@ def _gamma_of(s: float) -> float:
 
 def _secant(a: _Test, b: _Test, key: str) -> float | None:
     """Root of the line through the margin ``key`` at two tests, in ``s = γ⁻²`` (the
-    Riccati data are affine in it), or None if flat/missing."""
+    Riccati data are affine in it when D11 = 0), or None if flat/missing."""
     ma, mb = a.margins.get(key), b.margins.get(key)
     if ma is None or mb is None or ma == mb or not (math.isfinite(ma) and math.isfinite(mb)):
         return None
