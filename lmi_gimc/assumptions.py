@@ -89,19 +89,15 @@ def _axis_zeros(A, B, C, D, continuous: bool, tall: bool, rtol: float) -> list[c
     with np.errstate(all="ignore"):
         z = sla.eigvals(M, N)
     z = z[np.isfinite(z)]
-    out = []
+    boundary = [zi for zi in z if ((abs(zi.real) <= 1e-7 * max(1.0, abs(zi))) if continuous
+                                   else (abs(abs(zi) - 1) <= 1e-7))]
+    if not boundary:
+        return []
     full = np.block([[A, B], [C, D]])
     E = np.block([[np.eye(n), np.zeros((n, m))], [np.zeros((p, n)), np.zeros((p, m))]])
     scale = max(1.0, np.linalg.norm(full, 2))
-    for zi in z:
-        on_boundary = (abs(zi.real) <= 1e-7 * max(1.0, abs(zi))) if continuous else (
-            abs(abs(zi) - 1) <= 1e-7)
-        if not on_boundary:
-            continue
-        s = np.linalg.svd(full - zi * E, compute_uv=False)
-        if s[-1] <= rtol * scale:
-            out.append(complex(zi))
-    return out
+    return [complex(zi) for zi in boundary
+            if np.linalg.svd(full - zi * E, compute_uv=False)[-1] <= rtol * scale]
 
 
 def check_assumptions(P, nmeas: int, ncon: int, *, rtol: float = 1e-9,
