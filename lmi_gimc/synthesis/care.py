@@ -47,6 +47,7 @@ AXIS_ATOL = 1e-13
 X1_COND_MAX = 1e15
 RANK_RTOL = 1e-11
 _EPS = float(np.finfo(float).eps)
+_TINY = float(np.finfo(float).tiny)
 
 
 @dataclass(frozen=True)
@@ -226,12 +227,13 @@ def solve_care(A: np.ndarray, R: np.ndarray, Q: np.ndarray, *, q_scale: float,
                         sol.margin, sol.axis_margin, sol.subspace_error)
 
 
-def _axis_margin(lam: np.ndarray, on_axis: np.ndarray, h_norm: float) -> float:
+def _axis_margin(lam: np.ndarray, on_axis: np.ndarray, h_norm: float,
+                 re: np.ndarray | None = None) -> float:
     """Signed distance of the spectrum from a meeting on the imaginary axis (see
-    :class:`CareSolution`)."""
-    scale = max(h_norm, np.finfo(float).tiny)
-    if not np.any(on_axis):
-        return (float(np.min(np.abs(lam.real))) / scale) ** 2
+    :class:`CareSolution`); ``re``: ``|Re λ|``, if computed already."""
+    scale = max(h_norm, _TINY)
+    if not on_axis.any():
+        return (float((np.abs(lam.real) if re is None else re).min()) / scale) ** 2
     w = np.sort(lam[on_axis].imag)
     gap = float(np.min(np.diff(w))) if w.size > 1 else 0.0
     return -((0.5 * gap / scale) ** 2)
@@ -268,9 +270,10 @@ def _reduced(A: np.ndarray, R: np.ndarray, Q: np.ndarray, deflation: Deflation,
                             deflation)
     T, Z, sdim, lam = _ordered_schur(H)
     h_norm = float(np.abs(H).sum(axis=0).max())
-    axis = float(np.min(np.abs(lam.real))) / max(h_norm, np.finfo(float).tiny)
-    on_axis = np.abs(lam.real) <= AXIS_RTOL * np.abs(lam) + AXIS_ATOL * h_norm
-    am = _axis_margin(lam, on_axis, h_norm)
+    re = np.abs(lam.real)
+    axis = float(re.min()) / max(h_norm, _TINY)
+    on_axis = re <= AXIS_RTOL * np.abs(lam) + AXIS_ATOL * h_norm
+    am = _axis_margin(lam, on_axis, h_norm, re)
     if on_axis.any():
         return CareSolution(None, "Hamiltonian has eigenvalues on the imaginary axis",
                             0.0, axis, math.inf, deflation, axis_margin=am)
@@ -296,7 +299,7 @@ def _reduced(A: np.ndarray, R: np.ndarray, Q: np.ndarray, deflation: Deflation,
         a1 = float(np.abs(A).sum(axis=0).max())
         x_scale = float(np.abs(Q).sum(axis=0).max()) / max(a1, 1e-300)
         x_scale = max(x_scale, float(np.abs(X).max()))
-        tol = 1e-8 * float(np.max(np.abs(ev))) + 100.0 * _EPS * cond * x_scale
+        tol = 1e-8 * max(abs(float(ev[0])), abs(float(ev[-1]))) + 100.0 * _EPS * cond * x_scale
         if ev[0] < -tol:
             return CareSolution(None, f"solution is not positive semidefinite "
                                 f"(λ_min = {ev[0]:.3g})", float(s[-1]), axis, cond,
