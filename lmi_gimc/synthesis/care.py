@@ -227,13 +227,13 @@ def solve_care(A: np.ndarray, R: np.ndarray, Q: np.ndarray, *, q_scale: float,
                         sol.margin, sol.axis_margin, sol.subspace_error)
 
 
-def _axis_margin(lam: np.ndarray, on_axis: np.ndarray, h_norm: float,
-                 re: np.ndarray | None = None) -> float:
-    """Signed distance of the spectrum from a meeting on the imaginary axis (see
-    :class:`CareSolution`); ``re``: ``|Re λ|``, if computed already."""
+def _axis_margin(lam: np.ndarray, re: np.ndarray, on_axis: np.ndarray,
+                 h_norm: float) -> float:
+    """Signed distance of the spectrum ``lam`` (``re = |Re λ|``) from a meeting on the
+    imaginary axis (see :class:`CareSolution`)."""
     scale = max(h_norm, _TINY)
     if not on_axis.any():
-        return (float((np.abs(lam.real) if re is None else re).min()) / scale) ** 2
+        return (float(re.min()) / scale) ** 2
     w = np.sort(lam[on_axis].imag)
     gap = float(np.min(np.diff(w))) if w.size > 1 else 0.0
     return -((0.5 * gap / scale) ** 2)
@@ -273,7 +273,7 @@ def _reduced(A: np.ndarray, R: np.ndarray, Q: np.ndarray, deflation: Deflation,
     re = np.abs(lam.real)
     axis = float(re.min()) / max(h_norm, _TINY)
     on_axis = re <= AXIS_RTOL * np.abs(lam) + AXIS_ATOL * h_norm
-    am = _axis_margin(lam, on_axis, h_norm, re)
+    am = _axis_margin(lam, re, on_axis, h_norm)
     if on_axis.any():
         return CareSolution(None, "Hamiltonian has eigenvalues on the imaginary axis",
                             0.0, axis, math.inf, deflation, axis_margin=am)

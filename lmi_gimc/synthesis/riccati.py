@@ -85,6 +85,7 @@ from ..systems import (
     is_continuous,
     lft,
     partition,
+    ss_matrices,
     statespace,
 )
 from .care import CareSolution, Deflation, care_residual, solve_care
@@ -786,7 +787,8 @@ def _upper_start(nrm: _Normalized, lo: float) -> float:
     Kh2 = _h2_controller(nrm)
     peak = 0.0
     if Kh2 is not None:
-        A, B, C, D = _h2_loop(nrm, Kh2)
+        CL = lft(nrm.plant_without_d22(), statespace(*Kh2, 0), nrm.p2, nrm.m2)
+        A, B, C, D = ss_matrices(CL)
         lam = np.abs(np.linalg.eigvals(A)) if A.size else np.ones(1)
         lam = lam[lam > 0] if np.any(lam > 0) else np.ones(1)
         w = np.logspace(math.log10(lam.min()) - 1, math.log10(lam.max()) + 1, 24)
@@ -796,16 +798,6 @@ def _upper_start(nrm: _Normalized, lo: float) -> float:
     if not (math.isfinite(peak) and peak > 0):
         peak = 1.0
     return max(1.05 * peak, 1.01 * lo)
-
-
-def _h2_loop(nrm: _Normalized, K):
-    """``(A, B, C, D)`` of the normalised plant (D22 = 0) in a loop with the strictly
-    proper controller ``K = (AK, BK, CK, 0)`` of :func:`_h2_controller`."""
-    AK, BK, CK, _ = K
-    A = np.block([[nrm.A, nrm.B2 @ CK], [BK @ nrm.C2, AK]])
-    B = np.vstack([nrm.B1, BK @ nrm.D21])
-    C = np.hstack([nrm.C1, nrm.D12 @ CK])
-    return A, B, C, nrm.D11
 
 
 def _feasible_upper(nrm: _Normalized, lo: float):

@@ -553,10 +553,6 @@ def _local_maxima(values: np.ndarray, level: float, k: int) -> np.ndarray:
     return idx[np.argsort(v[idx])[::-1][:k]]
 
 
-def _sigma(R: np.ndarray) -> np.ndarray:
-    return largest_singular_values(R)
-
-
 def _check_grid(grid, dt: float) -> np.ndarray:
     try:
         g = np.atleast_1d(np.asarray(grid, dtype=float)).ravel()
@@ -1013,10 +1009,10 @@ def pointwise_lower_bound(param: Parametrization, omega) -> tuple[float, float]:
     vals = np.zeros(w.size)
     if nz > nu:
         rows = U[:, :, nu:].conj().transpose(0, 2, 1) @ T1
-        vals = np.maximum(vals, _sigma(rows))
+        vals = np.maximum(vals, largest_singular_values(rows))
     if nw > ny:
         cols = T1 @ Vh[:, ny:].conj().transpose(0, 2, 1)
-        vals = np.maximum(vals, _sigma(cols))
+        vals = np.maximum(vals, largest_singular_values(cols))
     vals = np.where(keep, vals, 0.0)
     k = int(np.argmax(vals))
     return float(vals[k]), (float(w[k]) if vals[k] > 0 else math.nan)
@@ -1752,7 +1748,7 @@ def _without_constant(d: _NormData, w: np.ndarray, bound: float, c: _Compiled) -
     if not np.any(const):
         return d
     value = (np.linalg.norm(d.X0[const].reshape(int(const.sum()), -1), axis=1)
-             if d.kind == "soc" else _sigma(d.X0[const]))
+             if d.kind == "soc" else largest_singular_values(d.X0[const]))
     if np.any(value > bound * (1 + 1e-12)):
         k = int(np.argmax(value))
         raise InfeasibleError(
@@ -1804,7 +1800,7 @@ def _dense_data(ctx: _Context, basis: Basis, compiled) -> _DenseData:
 def _dense_sigma(ctx: _Context, dd: _DenseData, Theta: np.ndarray) -> np.ndarray:
     """σ̄ of the affine closed loop ``T1 + T2 Q T3`` on the dense grid."""
     T1, T2, T3 = ctx.dense_factors
-    return _sigma(T1 + T2 @ np.einsum("fk,kij->fij", dd.Phi, Theta) @ T3)
+    return largest_singular_values(T1 + T2 @ np.einsum("fk,kij->fij", dd.Phi, Theta) @ T3)
 
 
 def _hf_violations(ctx: _Context, dd: _DenseData, Theta: np.ndarray) -> bool:
@@ -1812,7 +1808,7 @@ def _hf_violations(ctx: _Context, dd: _DenseData, Theta: np.ndarray) -> bool:
     True if there are none."""
     ok = True
     for c, wq, (R1, R2, R3), Phi in dd.hf:
-        sq = _sigma(R1 + R2 @ np.einsum("fk,kij->fij", Phi, Theta) @ R3)
+        sq = largest_singular_values(R1 + R2 @ np.einsum("fk,kij->fij", Phi, Theta) @ R3)
         # 1e-9 absolute: a bound of 0 is met to rounding
         if isinstance(c.hf, HinfBound):
             level = float(c.hf.bound) * (1 + float(c.hf.rtol))
@@ -2207,7 +2203,8 @@ def _zero_step(ctx: _Context, step: _Step) -> _Step:
                    np.zeros((b.nu, b.ny)), b.dt)
     K = ctx.param.controller()
     ver = verify_controller(ctx.P, K, ctx.nmeas, ctx.ncon)
-    dense_max = float(_sigma(ctx.dense_factors[0]).max())  # T1: the loop with Q = 0
+    # T1: the loop with Q = 0
+    dense_max = float(largest_singular_values(ctx.dense_factors[0]).max())
     return _Step(step.basis, theta, step.beta, step.status, Q, K, ver, ver["gamma"],
                  dense_max, step.grid, ver["gamma"] <= step.beta * (1 + ctx.tol),
                  step.stop_reason, step.history, step.build_time, step.solve_time,
@@ -2397,7 +2394,7 @@ def _polish(ctx: _Context, step: _Step) -> _Step:
 def _dense_max(ctx: _Context, Q: ct.StateSpace) -> float:
     """Largest σ̄ of ``T1 + T2 Q T3`` on the dense grid, from ``Q``'s realisation."""
     T1, T2, T3 = ctx.dense_factors
-    return float(_sigma(T1 + T2 @ _response(Q, ctx.dense) @ T3).max())
+    return float(largest_singular_values(T1 + T2 @ _response(Q, ctx.dense) @ T3).max())
 
 
 def _deliver(ctx: _Context, step: _Step, search: BasisSearch, minimal_tol: float) -> Design:
