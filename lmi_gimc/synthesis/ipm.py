@@ -112,11 +112,11 @@ def _pairs(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def _matrix(shape: tuple[int, ...], x: np.ndarray) -> np.ndarray:
     if len(shape) == 2:
         return x.reshape(shape)
-    a, b, _ = _pairs(shape)
-    X = np.zeros((shape[0], shape[0]))
-    X[a, b] = x
-    X[b, a] = x
-    return X
+    ab, ba, _ = _layout(shape)  # together every entry
+    X = np.empty(shape[0] * shape[0])
+    X[ab] = x
+    X[ba] = x
+    return X.reshape(shape[0], shape[0])
 
 
 def _coords(shape: tuple[int, ...], F: np.ndarray) -> np.ndarray:
@@ -124,8 +124,8 @@ def _coords(shape: tuple[int, ...], F: np.ndarray) -> np.ndarray:
     ``tr(G(e_a e_bᵀ) V) = F_ab``."""
     if len(shape) == 2:
         return F.ravel()
-    a, b, _ = _pairs(shape)
-    return np.where(a == b, F[a, b], F[a, b] + F[b, a])
+    ab, ba, w = _layout(shape)  # (F_ab + F_ba)·½ on the diagonal is F_aa exactly
+    return (np.take(F, ab) + np.take(F, ba)) * w
 
 
 def _apply(sdp: StructuredSDP, x: np.ndarray) -> list[np.ndarray]:
@@ -186,13 +186,12 @@ def _term_pair(t: Term, u: Term, A: np.ndarray, B: np.ndarray, rows, cols) -> np
     KA, NA = t.K @ A, t.N @ A
     BK, BN = B @ u.K.T, B @ u.N.T
     if rows[1] is not None and cols[1] is not None:
-        U = _symmetric_pair(t, u, KA, NA, BK, BN).ravel()
-        *idx, weights = _swap_index(t.K.shape[0], u.K.shape[0])
-        out = np.take(U, idx[0])
-        for k in idx[1:]:
-            out += np.take(U, k)
+        V = _symmetric_pair(t, u, KA, NA, BK, BN).ravel()
+        first, second, weights = _swap_index(t.K.shape[0], u.K.shape[0])
+        out = np.take(V, first)
+        out += np.take(V, second)
         out *= weights
-        return (t.c * u.c) * out
+        return out
     Q1, Q2 = (t.K @ BN).T, (t.K @ BK).T        # N' B Kᵀ, K' B Kᵀ
     Q3, Q4 = (t.N @ BN).T, (t.N @ BK).T        # N' B Nᵀ, K' B Nᵀ
     F = (Q1.T[:, None, None, :] * (NA @ u.K.T)[None, :, :, None]
@@ -204,22 +203,25 @@ def _term_pair(t: Term, u: Term, A: np.ndarray, B: np.ndarray, rows, cols) -> np
 
 
 def _symmetric_pair(t: Term, u: Term, KA, NA, BK, BN) -> np.ndarray:
-    """The tensor of :func:`_term_pair` for two symmetric variables, up to the swapped
-    index pairs that :func:`_swap_index` adds: relabelling the swapped indices turns each
-    of the four products into ``P_i[b, c]·Q_i[a, d]``, so one product over the stacked
-    ``i`` (a matrix product with inner size 4) gives it, indexed ``[(a, d), (b, c)]``."""
-    P = np.stack([NA @ u.K.T, NA @ u.N.T, KA @ u.K.T, KA @ u.N.T])
+    """``V = U + Uᵀ`` for the tensor ``U`` of :func:`_term_pair` of two symmetric
+    variables, before the swapped index pairs that :func:`_swap_index` adds: relabelling
+    the swapped indices turns each of the four products into ``P_i[b, c]·Q_i[a, d]``, so
+    ``U = Σ_i vec(Q_i) vec(P_i)ᵀ`` indexed ``[(a, d), (b, c)]``, and ``V`` is one matrix
+    product of inner size 8 (with the terms' factors ``t.c·u.c``)."""
+    P = np.stack([NA @ u.K.T, NA @ u.N.T, KA @ u.K.T, KA @ u.N.T]) * (t.c * u.c)
     Q = np.stack([t.K @ BN, t.K @ BK, t.N @ BN, t.N @ BK])
     rt, ru = P.shape[1], P.shape[2]
-    return Q.reshape(4, rt * ru).T @ P.reshape(4, rt * ru)
+    P, Q = P.reshape(4, rt * ru), Q.reshape(4, rt * ru)
+    return np.concatenate([Q, P]).T @ np.concatenate([P, Q])
 
 
 @lru_cache(maxsize=8)
 def _swap_index(rt: int, ru: int) -> tuple[np.ndarray, ...]:
-    """Flat indices into ``U[(a, d), (b, c)]`` of :func:`_symmetric_pair` of the four
-    swapped index pairs, for the coordinates ``(a ≤ b)`` of t's and ``(c ≤ d)`` of u's
-    variable (``U[(a,d),(b,c)] + U[(b,d),(a,c)] + U[(a,c),(b,d)] + U[(b,c),(a,d)]``),
-    and the coordinates' weights (½ for each diagonal coordinate)."""
+    """Flat indices into ``V[(a, d), (b, c)]`` of :func:`_symmetric_pair` for the
+    coordinates ``(a ≤ b)`` of t's and ``(c ≤ d)`` of u's variable, and the coordinates'
+    weights (½ for each diagonal coordinate): the swap sum ``U[(a,d),(b,c)] +
+    U[(b,d),(a,c)] + U[(a,c),(b,d)] + U[(b,c),(a,d)]`` is ``V[(a,d),(b,c)] +
+    V[(b,d),(a,c)]``, since the last two are the first two transposed."""
     a, b = (v[:, None] for v in np.triu_indices(rt))
     c, d = (v[None, :] for v in np.triu_indices(ru))
     dtype = np.int32 if rt * ru * rt * ru < 2**31 else np.int64
@@ -228,7 +230,7 @@ def _swap_index(rt: int, ru: int) -> tuple[np.ndarray, ...]:
         return (((i * ru + j) * rt + k) * ru + l_).astype(dtype)
 
     weights = np.where(a == b, 0.5, 1.0) * np.where(c == d, 0.5, 1.0)
-    out = (flat(a, d, b, c), flat(b, d, a, c), flat(a, c, b, d), flat(b, c, a, d), weights)
+    out = (flat(a, d, b, c), flat(b, d, a, c), weights)
     for v in out:
         v.setflags(write=False)
     return out
@@ -281,6 +283,7 @@ def _schur(sdp: StructuredSDP, Zi: list[np.ndarray], Y: list[np.ndarray]) -> np.
 
 
 _DPOTRF, _DPOTRS, _DTRTRS = sla.lapack.dpotrf, sla.lapack.dpotrs, sla.lapack.dtrtrs
+_DSYEVR = sla.lapack.dsyevr
 
 
 def _tri_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -311,8 +314,16 @@ def _chol(Z: np.ndarray) -> np.ndarray:
 def _max_step(L: np.ndarray, dZ: np.ndarray) -> float:
     """Largest α ≤ 1e30 with ``Z + α dZ ⪰ 0``, ``L`` the lower Cholesky factor of Z ≻ 0."""
     W = _tri_solve(L, _tri_solve(L, dZ).T)
-    lam = float(np.linalg.eigvalsh((W + W.T) / 2)[0])
+    lam = _least_eigenvalue((W + W.T) / 2)
     return 1e30 if lam >= 0 else -1.0 / lam
+
+
+def _least_eigenvalue(W: np.ndarray) -> float:
+    """The least eigenvalue of a symmetric ``W`` (LAPACK dsyevr, that one only)."""
+    w, _, found, _, info = _DSYEVR(W, compute_v=0, range="I", il=1, iu=1)
+    if info or found != 1 or not math.isfinite(w[0]):
+        raise np.linalg.LinAlgError(f"dsyevr: info {info} (or a NaN)")
+    return float(w[0])
 
 
 def _sym(M: np.ndarray) -> np.ndarray:
@@ -403,7 +414,7 @@ def _factor(M: np.ndarray):
     reg = 0.0
     for _ in range(6):
         try:
-            return _chol(M + reg * np.diag(np.maximum(d, floor)))
+            return _chol(M if reg == 0.0 else M + np.diag(reg * np.maximum(d, floor)))
         except np.linalg.LinAlgError:
             reg = 1e-14 if reg == 0.0 else reg * 100.0
     raise np.linalg.LinAlgError("Schur complement not positive definite")
@@ -533,10 +544,9 @@ def _diverged(hist: list[dict[str, float]]) -> bool:
 
 def _iteration(sdp, it: _Iterate, rp, rd, mu: float, frac: float) -> _Iterate | None:
     """One Mehrotra predictor-corrector step."""
-    Zi = [_chol_solve(_chol(z), np.eye(z.shape[0])) for z in it.Z]
-    Zi = [_sym(z) for z in Zi]
-    LZ = [np.linalg.cholesky(z) for z in it.Z]  # shared by predictor and corrector
-    LY = [np.linalg.cholesky(y) for y in it.Y]
+    LZ = [_chol(z) for z in it.Z]  # shared by predictor and corrector
+    LY = [_chol(y) for y in it.Y]
+    Zi = [_sym(_chol_solve(L, np.eye(L.shape[0]))) for L in LZ]
     chol = _factor(_schur(sdp, Zi, it.Y))
     nm = sum(z.shape[0] for z in it.Z)
     dx, dZ, dY = _direction(sdp, chol, Zi, it, rp, rd, 0.0, None)
