@@ -186,12 +186,7 @@ def _term_pair(t: Term, u: Term, A: np.ndarray, B: np.ndarray, rows, cols) -> np
     KA, NA = t.K @ A, t.N @ A
     BK, BN = B @ u.K.T, B @ u.N.T
     if rows[1] is not None and cols[1] is not None:
-        V = _symmetric_pair(t, u, KA, NA, BK, BN).ravel()
-        first, second, weights = _swap_index(t.K.shape[0], u.K.shape[0])
-        out = np.take(V, first)
-        out += np.take(V, second)
-        out *= weights
-        return out
+        return _symmetric_pair(t, u, KA, NA, BK, BN)
     Q1, Q2 = (t.K @ BN).T, (t.K @ BK).T        # N' B Kᵀ, K' B Kᵀ
     Q3, Q4 = (t.N @ BN).T, (t.N @ BK).T        # N' B Nᵀ, K' B Nᵀ
     F = (Q1.T[:, None, None, :] * (NA @ u.K.T)[None, :, :, None]
@@ -203,37 +198,55 @@ def _term_pair(t: Term, u: Term, A: np.ndarray, B: np.ndarray, rows, cols) -> np
 
 
 def _symmetric_pair(t: Term, u: Term, KA, NA, BK, BN) -> np.ndarray:
-    """``V = U + Uᵀ`` for the tensor ``U`` of :func:`_term_pair` of two symmetric
-    variables, before the swapped index pairs that :func:`_swap_index` adds: relabelling
-    the swapped indices turns each of the four products into ``P_i[b, c]·Q_i[a, d]``, so
-    ``U = Σ_i vec(Q_i) vec(P_i)ᵀ`` indexed ``[(a, d), (b, c)]``, and ``V`` is one matrix
-    product of inner size 8 (with the terms' factors ``t.c·u.c``)."""
+    """The block of :func:`_term_pair` for two symmetric variables (the terms' factors
+    ``t.c·u.c`` included). Relabelling the swapped indices turns each of the four products
+    into ``P_i[b, c]·Q_i[a, d]``, so with ``U = Σ_i vec(Q_i) vec(P_i)ᵀ`` indexed ``[(a, d),
+    (b, c)]`` and ``V = U + Uᵀ`` (symmetric), the swap sum ``U[(a,d),(b,c)] +
+    U[(b,d),(a,c)] + U[(a,c),(b,d)] + U[(b,c),(a,d)]`` is ``V[(a,d),(b,c)] +
+    V[(a,c),(b,d)]``: the rows of t's coordinates ``(a, b)`` need the rows ``(a, ·)`` of
+    ``V`` only, which are built and gathered one slab of ``a`` at a time
+    (:func:`_slabs`), so that each slab stays in cache."""
     P = np.stack([NA @ u.K.T, NA @ u.N.T, KA @ u.K.T, KA @ u.N.T]) * (t.c * u.c)
     Q = np.stack([t.K @ BN, t.K @ BK, t.N @ BN, t.N @ BK])
     rt, ru = P.shape[1], P.shape[2]
     P, Q = P.reshape(4, rt * ru), Q.reshape(4, rt * ru)
-    return np.concatenate([Q, P]).T @ np.concatenate([P, Q])
+    left, right = np.concatenate([Q, P]), np.concatenate([P, Q])
+    out = np.empty((rt * (rt + 1) // 2, ru * (ru + 1) // 2))
+    for v0, v1, r0, r1, first, second, weights in _slabs(rt, ru):
+        V = (left[:, v0:v1].T @ right).ravel()
+        block = np.take(V, first)
+        block += np.take(V, second)
+        block *= weights
+        out[r0:r1] = block
+    return out
+
+
+#: entries of ``V`` per slab of :func:`_symmetric_pair` (256 KiB; measured: 2¹⁵ against
+#: 2¹³ … 2¹⁹, docs/lmi.md "Structured interior point")
+_SLAB = 1 << 15
 
 
 @lru_cache(maxsize=8)
-def _swap_index(rt: int, ru: int) -> tuple[np.ndarray, ...]:
-    """Flat indices into ``V[(a, d), (b, c)]`` of :func:`_symmetric_pair` for the
-    coordinates ``(a ≤ b)`` of t's and ``(c ≤ d)`` of u's variable, and the coordinates'
-    weights (½ for each diagonal coordinate): the swap sum ``U[(a,d),(b,c)] +
-    U[(b,d),(a,c)] + U[(a,c),(b,d)] + U[(b,c),(a,d)]`` is ``V[(a,d),(b,c)] +
-    V[(b,d),(a,c)]``, since the last two are the first two transposed."""
-    a, b = (v[:, None] for v in np.triu_indices(rt))
+def _slabs(rt: int, ru: int) -> tuple[tuple, ...]:
+    """The slabs of :func:`_symmetric_pair`: for consecutive ``a`` in ``[a0, a1)``, the rows
+    ``[v0, v1)`` of ``V``, the rows ``[r0, r1)`` of t's coordinates ``(a ≤ b)`` with those
+    ``a``, the flat indices into the slab of ``V[(a,d),(b,c)]`` and ``V[(a,c),(b,d)]`` for
+    u's coordinates ``(c ≤ d)``, and the coordinates' weights (½ for each diagonal one)."""
+    a, b = np.triu_indices(rt)
     c, d = (v[None, :] for v in np.triu_indices(ru))
-    dtype = np.int32 if rt * ru * rt * ru < 2**31 else np.int64
-
-    def flat(i, j, k, l_):
-        return (((i * ru + j) * rt + k) * ru + l_).astype(dtype)
-
-    weights = np.where(a == b, 0.5, 1.0) * np.where(c == d, 0.5, 1.0)
-    out = (flat(a, d, b, c), flat(b, d, a, c), weights)
-    for v in out:
-        v.setflags(write=False)
-    return out
+    step = max(1, _SLAB // (ru * rt * ru))
+    slabs = []
+    for a0 in range(0, rt, step):
+        rows = np.flatnonzero((a >= a0) & (a < a0 + step))
+        la, lb = (a[rows] - a0)[:, None], b[rows][:, None]
+        first = (((la * ru + d) * rt + lb) * ru + c).astype(np.int32)
+        second = (((la * ru + c) * rt + lb) * ru + d).astype(np.int32)
+        weights = np.where(la + a0 == lb, 0.5, 1.0) * np.where(c == d, 0.5, 1.0)
+        for v in (first, second, weights):
+            v.setflags(write=False)
+        slabs.append((a0 * ru, min(rt, a0 + step) * ru, int(rows[0]), int(rows[-1]) + 1,
+                      first, second, weights))
+    return tuple(slabs)
 
 
 @lru_cache(maxsize=64)
