@@ -353,8 +353,8 @@ def _options(options: dict[str, Any] | None) -> dict[str, Any]:
     return opts
 
 
-#: refinement steps of each Newton solve
-_REFINE = 2
+#: refinement steps of each Newton solve: the step, and the predictor
+_REFINE, _REFINE_PREDICTOR = 2, 0
 #: an "optimal_inaccurate" end: primal residual, dual residual, complementarity
 #: ⟨Z, Y⟩ / (1 + |qᵀx|); the primal-dual gap is in the report for the caller to judge
 _REDUCED_PRIMAL, _REDUCED_FEAS, _REDUCED_GAP = 1e-7, 1e-4, 1e-5
@@ -396,14 +396,15 @@ def _start(sdp: StructuredSDP, q: np.ndarray) -> _Iterate:
                     [eta * np.eye(b.G0.shape[0]) for b in sdp.blocks])
 
 
-def _direction(sdp, chol, Zi, it: _Iterate, rp, rd, target: float, corr):
+def _direction(sdp, chol, Zi, it: _Iterate, rp, rd, target: float, corr, refine: int):
     """HKM Newton direction for ``Z Y = target·I`` (``corr``: Mehrotra's second-order
-    term ``sym(Z⁻¹ ΔZ_a ΔY_a)`` per block, or None)."""
+    term ``sym(Z⁻¹ ΔZ_a ΔY_a)`` per block, or None), ``refine`` steps of iterative
+    refinement against the operator."""
     Rc = [target * zi - y - _sym(zi @ r @ y) - (0.0 if corr is None else c)
           for zi, y, r, c in zip(Zi, it.Y, rp, corr or [None] * len(Zi), strict=True)]
     h = _adjoint(sdp, Rc) - rd
     dx = _chol_solve(chol, h)
-    for _ in range(_REFINE):   # iterative refinement against the operator itself
+    for _ in range(refine):   # iterative refinement against the operator itself
         Mdx = _adjoint(sdp, [_sym(zi @ a @ y) for zi, a, y in
                              zip(Zi, _apply(sdp, dx), it.Y, strict=True)])
         dx = dx + _chol_solve(chol, h - Mdx)
@@ -562,14 +563,14 @@ def _iteration(sdp, it: _Iterate, rp, rd, mu: float, frac: float) -> _Iterate | 
     Zi = [_sym(_chol_solve(L, np.eye(L.shape[0]))) for L in LZ]
     chol = _factor(_schur(sdp, Zi, it.Y))
     nm = sum(z.shape[0] for z in it.Z)
-    dx, dZ, dY = _direction(sdp, chol, Zi, it, rp, rd, 0.0, None)
+    dx, dZ, dY = _direction(sdp, chol, Zi, it, rp, rd, 0.0, None, _REFINE_PREDICTOR)
     ap, ad = _steps(LZ, LY, dZ, dY)
     ap, ad = min(1.0, ap), min(1.0, ad)
     mu_aff = sum(float(np.sum((z + ap * a) * (y + ad * b)))
                  for z, a, y, b in zip(it.Z, dZ, it.Y, dY, strict=True)) / nm
     sigma = min(1.0, max(0.0, mu_aff / mu)) ** 3 if mu > 0 else 0.0
     corr = [_sym(zi @ a @ b) for zi, a, b in zip(Zi, dZ, dY, strict=True)]
-    dx, dZ, dY = _direction(sdp, chol, Zi, it, rp, rd, sigma * mu, corr)
+    dx, dZ, dY = _direction(sdp, chol, Zi, it, rp, rd, sigma * mu, corr, _REFINE)
     ap, ad = _steps(LZ, LY, dZ, dY)
     ap, ad = min(1.0, frac * ap), min(1.0, frac * ad)
     if not (math.isfinite(ap) and math.isfinite(ad)) or max(ap, ad) < 1e-12 or not (
