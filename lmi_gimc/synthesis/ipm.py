@@ -212,11 +212,13 @@ def _symmetric_pair(t: Term, u: Term, KA, NA, BK, BN) -> np.ndarray:
     P, Q = P.reshape(4, rt * ru), Q.reshape(4, rt * ru)
     left, right = np.concatenate([Q, P]), np.concatenate([P, Q])
     out = np.empty((rt * (rt + 1) // 2, ru * (ru + 1) // 2))
-    for v0, v1, r0, r1, first, second, weights in _slabs(rt, ru):
+    cols = _pairs((ru,))[2][None, :]
+    for v0, v1, r0, r1, first, second, rows in _slabs(rt, ru):
         V = (left[:, v0:v1].T @ right).ravel()
         block = np.take(V, first)
         block += np.take(V, second)
-        block *= weights
+        block *= rows
+        block *= cols
         out[r0:r1] = block
     return out
 
@@ -231,7 +233,8 @@ def _slabs(rt: int, ru: int) -> tuple[tuple, ...]:
     """The slabs of :func:`_symmetric_pair`: for consecutive ``a`` in ``[a0, a1)``, the rows
     ``[v0, v1)`` of ``V``, the rows ``[r0, r1)`` of t's coordinates ``(a ≤ b)`` with those
     ``a``, the flat indices into the slab of ``V[(a,d),(b,c)]`` and ``V[(a,c),(b,d)]`` for
-    u's coordinates ``(c ≤ d)``, and the coordinates' weights (½ for each diagonal one)."""
+    u's coordinates ``(c ≤ d)``, and the weights of t's coordinates (½ for each diagonal
+    one; u's are those of :func:`_pairs`)."""
     a, b = np.triu_indices(rt)
     c, d = (v[None, :] for v in np.triu_indices(ru))
     step = max(1, _SLAB // (ru * rt * ru))
@@ -241,7 +244,7 @@ def _slabs(rt: int, ru: int) -> tuple[tuple, ...]:
         la, lb = (a[rows] - a0)[:, None], b[rows][:, None]
         first = (((la * ru + d) * rt + lb) * ru + c).astype(np.int32)
         second = (((la * ru + c) * rt + lb) * ru + d).astype(np.int32)
-        weights = np.where(la + a0 == lb, 0.5, 1.0) * np.where(c == d, 0.5, 1.0)
+        weights = np.where(la + a0 == lb, 0.5, 1.0)
         for v in (first, second, weights):
             v.setflags(write=False)
         slabs.append((a0 * ru, min(rt, a0 + step) * ru, int(rows[0]), int(rows[-1]) + 1,
