@@ -11,6 +11,9 @@ A size ``n:seed`` takes the scaling plant of that seed (default: seed = n);
 ``--first-run-only`` designs with ``gamma_runs=1`` (the γ stage without its second run),
 to measure what that run buys (benchmarks/RESULTS.md, "What the second γ run buys").
 
+The peak RSS column is the process's peak so far (run one size per process to attribute
+it to that size).
+
 ``--interface`` is the LMI method's (``auto`` by default: the structured interior point
 from ``IPM_MIN_STATES`` states on, Clarabel below); the status column then counts the
 statuses of either solver.
@@ -18,6 +21,8 @@ statuses of either solver.
 
 from __future__ import annotations
 
+import argparse
+import resource
 import sys
 import time
 from collections import Counter
@@ -64,21 +69,27 @@ def stage_row(n: int, seed: int, interface: str = "auto", gamma_runs: int = 2) -
 
 
 def main(argv) -> int:
-    interface = "auto"
-    if "--interface" in argv:
-        i = argv.index("--interface")
-        interface = argv[i + 1]
-        argv = argv[:i] + argv[i + 2:]
-    gamma_runs = 1 if "--first-run-only" in argv else 2
-    argv = [a for a in argv if a != "--first-run-only"]
-    specs = [tuple(int(x) for x in a.split(":")) for a in argv] or [(12,), (16,), (24,)]
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("sizes", nargs="*", default=["12", "16", "24"],
+                    help="n or n:seed (default seed = n)")
+    ap.add_argument("--interface", default="auto", help="the LMI method's interface")
+    ap.add_argument("--first-run-only", action="store_true", help="design with gamma_runs=1")
+    args = ap.parse_args(argv)
+    try:
+        specs = [tuple(int(x) for x in a.split(":")) for a in args.sizes]
+    except ValueError:
+        ap.error(f"sizes are n or n:seed, got {args.sizes}")
     print("| n | interface | LMI total (s) | γ_opt passes (status) | iterations | passes' "
           "solve (s) | of which passes moving γ < 1e-5 (s) | controller stage (s) | verify "
-          "(s) | Riccati (s) | |γ_LMI − γ_Ric|/γ_Ric | stated accuracy / γ_opt |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "(s) | Riccati (s) | |γ_LMI − γ_Ric|/γ_Ric | stated accuracy / γ_opt | peak RSS "
+          "(MiB) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for spec in specs:
         n, seed = spec[0], spec[-1]
-        print(stage_row(n, seed=seed, interface=interface, gamma_runs=gamma_runs), flush=True)
+        row = stage_row(n, seed=seed, interface=args.interface,
+                        gamma_runs=1 if args.first_run_only else 2)
+        rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+        print(f"{row} {rss:.0f} |", flush=True)
     return 0
 
 
