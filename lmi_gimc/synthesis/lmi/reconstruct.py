@@ -97,6 +97,11 @@ def _solve_affine(blocks: list[tuple[np.ndarray, np.ndarray]], nvar: int, solver
     return res
 
 
+#: the structured interior point's gap tolerances in the controller stage (its solutions
+#: serve as points, and every controller built from them is verified)
+_CONTROLLER_IPM = {"tol_gap_rel": 1e-6, "tol_gap_abs": 1e-8}
+
+
 def _solve_either(blocks, structured: ipm.StructuredSDP, nvar: int, solver: str,
                   options: dict, use_cache: bool) -> dict[str, Any]:
     """``solver=STRUCTURED_IPM``: the structured interior point on ``structured`` (any
@@ -106,7 +111,7 @@ def _solve_either(blocks, structured: ipm.StructuredSDP, nvar: int, solver: str,
     ``"fallback"`` holds the interior point's report); else :func:`_solve_affine`."""
     if solver != STRUCTURED_IPM:
         return _solve_affine(blocks, nvar, solver, options, use_cache)
-    res = ipm.solve(structured, unit_objective(nvar), {"primal_only": True})
+    res = ipm.solve(structured, unit_objective(nvar), {"primal_only": True, **_CONTROLLER_IPM})
     if res["x"] is not None and res["status"] in SOLVED:
         res["cached"] = False
         return res
