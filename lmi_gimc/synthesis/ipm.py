@@ -37,11 +37,15 @@ from ..errors import OptionError, SolverError
 __all__ = ["Term", "Block", "StructuredSDP", "solve", "dense_data", "OPTIONS"]
 
 OPTIONS: dict[str, Any] = {"max_iter": 100, "tol_gap_rel": 1e-9, "tol_gap_abs": 1e-10,
-                           "tol_feas": 1e-9, "step": 0.98, "primal_only": False}
+                           "tol_feas": 1e-9, "step": 0.98, "primal_only": False,
+                           "trajectory": False}
 """Default options: iteration limit, stopping tolerances (relative gap, absolute gap,
-relative residuals), the fraction of the way to the cone boundary of each step, and
+relative residuals), the fraction of the way to the cone boundary of each step,
 ``primal_only``: a solve that does not converge ends "optimal_inaccurate" at any primal
-feasible iterate (for callers that use ``x`` only and check it themselves)."""
+feasible iterate (for callers that use ``x`` only and check it themselves), and
+``trajectory``: the result also holds the iterates' ``x`` whose primal residual is at most
+1e-7 of the data's size, in order (``"trajectory"``; interior points of the blocks up to
+that residual, for callers that certify them themselves)."""
 
 
 @dataclass(frozen=True)
@@ -473,9 +477,12 @@ def solve(sdp: StructuredSDP, q: np.ndarray, options: dict[str, Any] | None = No
     hist: list[dict[str, float]] = []
     best: tuple[float, _Iterate, dict[str, float]] | None = None
     status = "solver_error"
+    trajectory: list[np.ndarray] = []
     for k in range(int(opts["max_iter"]) + 1):
         rp, rd, h = _measure(sdp, q, it, scale)
         hist.append(h)
+        if opts["trajectory"] and h["pres"] <= _REDUCED_PRIMAL:
+            trajectory.append(it.x)
         if best is None or _merit(h) <= best[0]:
             best = (_merit(h), it, h)
         if _converged(h, opts):
@@ -501,7 +508,8 @@ def solve(sdp: StructuredSDP, q: np.ndarray, options: dict[str, Any] | None = No
               "relative_gap": h["rgap"], "complementarity": h["compl"]}
     return {"status": status, "x": it.x.copy() if ok else None,
             "duals": [y.copy() for y in it.Y] if ok else None,
-            "compile_time": 0.0, "solve_time": time.perf_counter() - t0, "report": report}
+            "compile_time": 0.0, "solve_time": time.perf_counter() - t0, "report": report,
+            **({"trajectory": trajectory} if opts["trajectory"] else {})}
 
 
 def _measure(sdp, q, it: _Iterate, scale: tuple[int, float, float]):

@@ -213,7 +213,8 @@ def _gamma_pass(st: Structure, LR: np.ndarray, LS: np.ndarray, W: list[np.ndarra
         solved = [(G0 - M, Gk) for (G0, Gk), M in zip(data, margin, strict=True)]
     if solver == STRUCTURED_IPM:
         struct = _gamma_structured(st, LR, LS, W, [G0 for G0, _ in solved])
-        res = ipm.solve(struct, unit_objective(nvar) if q is None else q)
+        res = ipm.solve(struct, unit_objective(nvar) if q is None else q,
+                        {"trajectory": solved is data})
         res["cached"] = False
     else:
         sdp, cached = get_sdp(sizes, nvar, use_cache, solver)
@@ -558,12 +559,19 @@ def _least_allowance(st: Structure, solved: list[dict[str, Any]], base) -> dict[
 
 
 def _run_upper(st: Structure, run: dict[str, Any], base, lower: float | None,
-               bounds: dict[int, float | None], ulogs: list, kw) -> float | None:
-    """The upper bound of a run: :func:`_upper_bound` from its candidate; when that
-    leaves the bracket wider than 1e-5 relative with the upper side the wider, also from
-    the pass of :func:`_least_allowance` (the smaller is kept). ``bounds`` holds the
-    bounds solved so far, by the coordinates of the pass they start from (a second run's
-    first pass shares the first run's)."""
+               bounds: dict, ulogs: list, kw, final: bool, least_candidate: float
+               ) -> float | None:
+    """The upper bound of a run: the least of :func:`_iterate_bound` over its passes when
+    that is enough (the bracket within 1e-5 relative; or its upper side no wider than its
+    lower side, when no tighter upper bound could spare a further run: the run is the
+    ``final`` one or the lower side alone exceeds 1e-5). Else :func:`_upper_bound`
+    from its candidate, enough when its upper side is no wider than the lower (by the
+    rule above if the iterates' bound is the lower), then from the pass of
+    :func:`_least_allowance`. The sides are measured from the run's candidate, and for
+    the iterates' bound from ``least_candidate`` (the least γ of the runs' candidates so
+    far) if that is lower. ``bounds`` holds the bounds found so far,
+    by the coordinates of the pass they come from (a second run's first pass shares the
+    first run's)."""
     def bound_from(r):
         key = id(r["coords"])
         if key not in bounds:
@@ -571,16 +579,70 @@ def _run_upper(st: Structure, run: dict[str, Any], base, lower: float | None,
             ulogs.append(ulog)
         return bounds[key]
 
+    def iterates_of(r):
+        key = ("iterates", id(r["coords"]))
+        if key not in bounds:
+            bounds[key] = _iterate_bound(st, r, base)
+        return bounds[key]
+
+    def least(*values):
+        return min((v for v in values if v is not None), default=None)
+
     cand = run["candidate"]
     if cand is None:
         return None
-    u = bound_from(cand)
     g = cand["gamma"]
-    if lower is not None and u is not None and (u - lower <= 1e-5 * abs(u)
-                                                or u - g <= g - lower):
+
+    def enough(u, g, spare_run: bool):  # a tighter upper bound would not narrow the
+        # accuracy (nor, with ``spare_run``, spare a further run)
+        if lower is None or u is None:
+            return False
+        spare = spare_run and not final and g - lower <= 1e-5 * abs(g)
+        return u - lower <= 1e-5 * abs(u) or (not spare and u - g <= g - lower)
+    u_it = least(*(iterates_of(r) for r in run["solved"]))
+    run["upper_from_iterates"] = enough(u_it, min(g, least_candidate), True)
+    if run["upper_from_iterates"]:
+        ulogs.append({"iterates": True, "gamma": u_it})
+        return u_it
+    u = least(u_it, bound_from(cand))
+    if enough(u, g, u_it is not None and u == u_it):
         return u
-    other = bound_from(_least_allowance(st, run["solved"], base))
-    return min((v for v in (u, other) if v is not None), default=None)
+    return least(u, bound_from(_least_allowance(st, run["solved"], base)))
+
+
+def _iterate_bound(st: Structure, res: dict[str, Any], base) -> float | None:
+    """A certified upper bound on the infimum from the interior-point iterates of a pass
+    (``res["trajectory"]``, in its coordinates; none from Clarabel): γ of the last
+    iterate whose blocks, evaluated on the data in the original variables, are positive
+    definite beyond the rounding allowance (:func:`_slack_margin` > 1, the certificate
+    of :func:`_upper_bound`), found by bisection (the iterates that pass are a prefix of
+    the trajectory, along which γ falls: the last ones near the optimum lie closer to
+    the boundary than the rounding); None without one."""
+    traj = res.get("trajectory") or []
+    LR0, LS0 = base[:2]
+    data0 = _base_data(st, base)
+    nr, ns = st.R.r * (st.R.r + 1) // 2, st.S.r * (st.S.r + 1) // 2
+    ER, ES = basis_mats(st.R.r), basis_mats(st.S.r)
+
+    def point(x):
+        return {"gamma": float(x[-1]),
+                "Rt": np.einsum("k,kij->ij", x[:nr], ER) if nr else np.zeros((0, 0)),
+                "St": np.einsum("k,kij->ij", x[nr:nr + ns], ES) if ns else np.zeros((0, 0))}
+
+    def certified(i):
+        x0 = _original_x(st, *res["coords"][:2], point(traj[i]), LR0, LS0)
+        return _slack_margin(data0, x0) > 1.0
+
+    good, bad = -1, len(traj)
+    while bad - good > 1:
+        mid = (good + bad) // 2
+        good, bad = (mid, bad) if certified(mid) else (good, mid)
+    return float(traj[good][-1]) if good >= 0 else None
+
+
+def _least(runs: list[dict[str, Any]]) -> float:
+    """The least γ of the runs' candidates (inf without one)."""
+    return min((r["candidate"]["gamma"] for r in runs if r["candidate"]), default=math.inf)
 
 
 def _certified_candidate(cands: list[dict[str, Any]], lower: float, upper: float,
@@ -619,7 +681,7 @@ def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cac
     base = (*base, _base_data(st, base))
     kw = dict(eps=eps, solver=solver, options=options, use_cache=use_cache)
     runs, lower, upper, ulogs = [], None, None, []
-    bounds: dict[int, float | None] = {}
+    bounds: dict = {}
     for congruence in (True, False)[:n_runs]:
         first = runs[0]["first"] if runs else None
         run = _run_passes(st, base, congruence=congruence, max_passes=max_passes,
@@ -629,11 +691,16 @@ def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cac
             lower = run["lower"] if lower is None else max(lower, run["lower"])
         run["candidate"] = next((r for r in reversed(run["solved"]) if _acceptable(r)),
                                 run["solved"][-1] if run["solved"] else None)
-        run["upper"] = _run_upper(st, run, base, lower, bounds, ulogs, kw)
+        run["upper"] = _run_upper(st, run, base, lower, bounds, ulogs, kw,
+                                  final=len(runs) == n_runs, least_candidate=_least(runs))
         if run["upper"] is not None:
             upper = run["upper"] if upper is None else min(upper, run["upper"])
         if lower is not None and upper is not None and upper - lower <= 1e-5 * abs(upper):
             break
+    if len(runs) > 1 and runs[0].get("upper_from_iterates"):  # against the final lower
+        runs[0]["upper"] = _run_upper(st, runs[0], base, lower, bounds, ulogs, kw,
+                                      final=True, least_candidate=_least(runs))
+        upper = min((r["upper"] for r in runs if r["upper"] is not None), default=None)
     solved = [r for run in runs for r in run["solved"]]
     certified = lower is not None and upper is not None and lower <= upper * (1 + 1e-12)
     floor = _pass_floor(pass_rtol)
