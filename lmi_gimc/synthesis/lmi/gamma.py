@@ -224,14 +224,18 @@ def _gamma_pass(st: Structure, LR: np.ndarray, LS: np.ndarray, W: list[np.ndarra
     res["data"] = data
     if res["x"] is not None:
         x = res["x"]
-        nr = st.R.r * (st.R.r + 1) // 2
-        ns = st.S.r * (st.S.r + 1) // 2
-        ER, ES = basis_mats(st.R.r), basis_mats(st.S.r)
-        res.update(gamma=float(x[-1]),
-                   Rt=np.einsum("k,kij->ij", x[:nr], ER) if nr else np.zeros((0, 0)),
-                   St=np.einsum("k,kij->ij", x[nr:nr + ns], ES) if ns else np.zeros((0, 0)),
-                   slacks=[G0 + np.einsum("k,kij->ij", x, Gk) for G0, Gk in data])
+        res.update(_point(st, x), slacks=[G0 + np.einsum("k,kij->ij", x, Gk)
+                                          for G0, Gk in data])
     return res
+
+
+def _point(st: Structure, x: np.ndarray) -> dict[str, Any]:
+    """γ, R̃ and S̃ of a decision vector of the γ problem (in its pass's coordinates)."""
+    nr, ns = st.R.r * (st.R.r + 1) // 2, st.S.r * (st.S.r + 1) // 2
+    ER, ES = basis_mats(st.R.r), basis_mats(st.S.r)
+    return {"gamma": float(x[-1]),
+            "Rt": np.einsum("k,kij->ij", x[:nr], ER) if nr else np.zeros((0, 0)),
+            "St": np.einsum("k,kij->ij", x[nr:nr + ns], ES) if ns else np.zeros((0, 0))}
 
 
 def _psd_margin(M: np.ndarray, scale: float) -> float:
@@ -621,16 +625,9 @@ def _iterate_bound(st: Structure, res: dict[str, Any], base) -> float | None:
     traj = res.get("trajectory") or []
     LR0, LS0 = base[:2]
     data0 = _base_data(st, base)
-    nr, ns = st.R.r * (st.R.r + 1) // 2, st.S.r * (st.S.r + 1) // 2
-    ER, ES = basis_mats(st.R.r), basis_mats(st.S.r)
-
-    def point(x):
-        return {"gamma": float(x[-1]),
-                "Rt": np.einsum("k,kij->ij", x[:nr], ER) if nr else np.zeros((0, 0)),
-                "St": np.einsum("k,kij->ij", x[nr:nr + ns], ES) if ns else np.zeros((0, 0))}
 
     def certified(i):
-        x0 = _original_x(st, *res["coords"][:2], point(traj[i]), LR0, LS0)
+        x0 = _original_x(st, *res["coords"][:2], _point(st, traj[i]), LR0, LS0)
         return _slack_margin(data0, x0) > 1.0
 
     good, bad = -1, len(traj)
