@@ -50,7 +50,7 @@ _DEFAULT_OPTIONS: dict[str, dict[str, Any]] = {
 
 #: states from which ``interface="auto"`` solves the LMIs by the structured interior point
 #: (below, Clarabel directly is faster; docs/lmi.md, "Structured interior point")
-IPM_MIN_STATES = 16
+IPM_MIN_STATES = 10
 
 #: ``info["route"]`` of each controller route
 _ROUTES = {"df": "full information + exact disturbance estimate",
