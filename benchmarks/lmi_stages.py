@@ -11,8 +11,8 @@ A size ``n:seed`` takes the scaling plant of that seed (default: seed = n);
 ``--first-run-only`` designs with ``gamma_runs=1`` (the γ stage without its second run),
 to measure what that run buys (benchmarks/RESULTS.md, "What the second γ run buys").
 
-The peak RSS column is the process's peak so far (run one size per process to attribute
-it to that size).
+The peak RSS column is the process's peak so far (``ru_maxrss``, in KiB on Linux; run one
+size per process to attribute it to that size).
 
 ``--interface`` is the LMI method's (``auto`` by default: the structured interior point
 from ``IPM_MIN_STATES`` states on, Clarabel below); the status column then counts the

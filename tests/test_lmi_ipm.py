@@ -118,7 +118,7 @@ def test_gamma_runs_other_than_one_or_two_is_refused_by_name(bad):
 def test_upper_bounds_from_the_interior_point_iterates_are_certified(seed):
     """On scaling plants of 20 states the passes' iterates give certified upper bounds
     (above the Riccati optimum), the bracket holds the optimum and the stated accuracy
-    stays within 2e-5 relative (1.1e-5 and 1.2e-5 with a margin solve for each bound)."""
+    stays within 2e-5 relative."""
     P = _scaling_plant(16, seed)
     d = _design(P, 2, 2)
     g = lg.hinfsyn(P, 2, 2, method="riccati").gamma_opt

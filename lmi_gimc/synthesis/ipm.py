@@ -184,8 +184,10 @@ def _term_pair(t: Term, u: Term, A: np.ndarray, B: np.ndarray, rows, cols) -> np
     With ``k_a = Kᵀe_a`` and ``n_b = Nᵀe_b``, ``G_t(e_a e_bᵀ) = c (k_a n_bᵀ + n_b k_aᵀ)``,
     so each entry for general basis matrices is a sum of four products of entries of
     ``N A K'ᵀ``, ``N A N'ᵀ``, ``K A K'ᵀ``, ``K A N'ᵀ`` with ``N' B Kᵀ``, ``K' B Kᵀ``,
-    ``N' B Nᵀ``, ``K' B Nᵀ`` (primes: u's factors); the tensor is built by broadcasting
-    and symmetric coordinates add the swapped index pairs (:func:`_gather`).
+    ``N' B Nᵀ``, ``K' B Nᵀ`` (primes: u's factors). For two symmetric variables
+    :func:`_symmetric_pair` gives the block; otherwise the tensor is built by
+    broadcasting, and a symmetric variable's coordinates add the swapped index pairs
+    (:func:`_gather`).
     """
     KA, NA = t.K @ A, t.N @ A
     BK, BN = B @ u.K.T, B @ u.N.T
@@ -209,7 +211,8 @@ def _symmetric_pair(t: Term, u: Term, KA, NA, BK, BN) -> np.ndarray:
     U[(b,d),(a,c)] + U[(a,c),(b,d)] + U[(b,c),(a,d)]`` is ``V[(a,d),(b,c)] +
     V[(a,c),(b,d)]``: the rows of t's coordinates ``(a, b)`` need the rows ``(a, ·)`` of
     ``V`` only, which are built and gathered one slab of ``a`` at a time
-    (:func:`_slabs`), so that each slab stays in cache."""
+    (:func:`_slabs`: about 2¹⁵ entries, in cache, while ``r·ru²`` is below that; one ``a``
+    per slab above)."""
     P = np.stack([NA @ u.K.T, NA @ u.N.T, KA @ u.K.T, KA @ u.N.T]) * (t.c * u.c)
     Q = np.stack([t.K @ BN, t.K @ BK, t.N @ BN, t.N @ BK])
     rt, ru = P.shape[1], P.shape[2]
@@ -242,12 +245,13 @@ def _slabs(rt: int, ru: int) -> tuple[tuple, ...]:
     a, b = np.triu_indices(rt)
     c, d = (v[None, :] for v in np.triu_indices(ru))
     step = max(1, _SLAB // (ru * rt * ru))
+    dtype = np.int32 if step * ru * rt * ru < 2**31 else np.int64
     slabs = []
     for a0 in range(0, rt, step):
         rows = np.flatnonzero((a >= a0) & (a < a0 + step))
         la, lb = (a[rows] - a0)[:, None], b[rows][:, None]
-        first = (((la * ru + d) * rt + lb) * ru + c).astype(np.int32)
-        second = (((la * ru + c) * rt + lb) * ru + d).astype(np.int32)
+        first = (((la * ru + d) * rt + lb) * ru + c).astype(dtype)
+        second = (((la * ru + c) * rt + lb) * ru + d).astype(dtype)
         weights = np.where(la + a0 == lb, 0.5, 1.0)
         for v in (first, second, weights):
             v.setflags(write=False)

@@ -186,7 +186,9 @@ def _gamma_pass(st: Structure, LR: np.ndarray, LS: np.ndarray, W: list[np.ndarra
                 weights: np.ndarray | None = None) -> dict[str, Any]:
     """One solve of the limit-form γ problem with X_u = L X̃ Lᵀ (R and S) and the block
     congruences W; the result holds the blocks' slacks ``Wᵀ G(x) W`` (``"slacks"``), the
-    data solved (``"data"``) and the duals.
+    data solved (``"data"``) and the duals; an unmargined pass on the structured interior
+    point also holds its primal-feasible iterates (``"trajectory"``, for
+    :func:`_iterate_bound`).
 
     ``margin``: every block ``Wᵀ G(x) W ⪰ margin·I`` (or ``⪰ margin[i]``) instead of
     ``⪰ 0``. ``weights``: the
@@ -566,16 +568,16 @@ def _run_upper(st: Structure, run: dict[str, Any], base, lower: float | None,
                bounds: dict, ulogs: list, kw, final: bool, least_candidate: float
                ) -> float | None:
     """The upper bound of a run: the least of :func:`_iterate_bound` over its passes when
-    that is enough (the bracket within 1e-5 relative; or its upper side no wider than its
-    lower side, when no tighter upper bound could spare a further run: the run is the
-    ``final`` one or the lower side alone exceeds 1e-5). Else :func:`_upper_bound`
-    from its candidate, enough when its upper side is no wider than the lower (by the
-    rule above if the iterates' bound is the lower), then from the pass of
-    :func:`_least_allowance`. The sides are measured from the run's candidate, and for
-    the iterates' bound from ``least_candidate`` (the least γ of the runs' candidates so
-    far) if that is lower. ``bounds`` holds the bounds found so far,
-    by the coordinates of the pass they come from (a second run's first pass shares the
-    first run's)."""
+    that is enough — the bracket within 1e-5 relative, or its upper side no wider than
+    its lower side (measured from ``least_candidate``, the least γ of the runs'
+    candidates so far, or the run's candidate if lower) when no tighter upper bound could
+    spare a further run (the run is the ``final`` one, or the lower side alone exceeds
+    1e-5). Else :func:`_upper_bound` from the run's candidate, enough when the upper side
+    (from that candidate) is no wider than the lower, by the rule above if the iterates'
+    bound is still the lesser; else also from the pass of :func:`_least_allowance`.
+    ``bounds`` holds the bounds found so far, by the coordinates of the pass they come
+    from (a second run's first pass shares the first run's); ``ulogs`` gets an entry
+    ``{"iterates": True, "gamma": ...}`` when the bound returned is the iterates'."""
     def bound_from(r):
         key = id(r["coords"])
         if key not in bounds:
@@ -606,12 +608,15 @@ def _run_upper(st: Structure, run: dict[str, Any], base, lower: float | None,
     u_it = least(*(iterates_of(r) for r in run["solved"]))
     run["upper_from_iterates"] = enough(u_it, min(g, least_candidate), True)
     if run["upper_from_iterates"]:
-        ulogs.append({"iterates": True, "gamma": u_it})
-        return u_it
-    u = least(u_it, bound_from(cand))
-    if enough(u, g, u_it is not None and u == u_it):
-        return u
-    return least(u, bound_from(_least_allowance(st, run["solved"], base)))
+        u = u_it
+    else:
+        u = least(u_it, bound_from(cand))
+        if not enough(u, g, u_it is not None and u == u_it):
+            u = least(u, bound_from(_least_allowance(st, run["solved"], base)))
+    entry = {"iterates": True, "gamma": u}
+    if u is not None and u == u_it and entry not in ulogs:
+        ulogs.append(entry)
+    return u
 
 
 def _iterate_bound(st: Structure, res: dict[str, Any], base) -> float | None:
@@ -619,9 +624,11 @@ def _iterate_bound(st: Structure, res: dict[str, Any], base) -> float | None:
     (``res["trajectory"]``, in its coordinates; none from Clarabel): γ of the last
     iterate whose blocks, evaluated on the data in the original variables, are positive
     definite beyond the rounding allowance (:func:`_slack_margin` > 1, the certificate
-    of :func:`_upper_bound`), found by bisection (the iterates that pass are a prefix of
-    the trajectory, along which γ falls: the last ones near the optimum lie closer to
-    the boundary than the rounding); None without one."""
+    of :func:`_upper_bound`), found by bisection on the assumption that the iterates that
+    pass are a prefix of the trajectory, along which γ falls (the last ones, near the
+    optimum, lie closer to the boundary than the rounding; where the assumption fails
+    the value is still that of a certified iterate, not necessarily the least); None
+    without one."""
     traj = res.get("trajectory") or []
     LR0, LS0 = base[:2]
     data0 = _base_data(st, base)
@@ -635,6 +642,11 @@ def _iterate_bound(st: Structure, res: dict[str, Any], base) -> float | None:
         mid = (good + bad) // 2
         good, bad = (mid, bad) if certified(mid) else (good, mid)
     return float(traj[good][-1]) if good >= 0 else None
+
+
+def _narrow(lower: float | None, upper: float | None) -> bool:
+    """Is the bracket within 1e-5 relative (no further run, no tighter bound needed)?"""
+    return lower is not None and upper is not None and upper - lower <= 1e-5 * abs(upper)
 
 
 def _least(runs: list[dict[str, Any]]) -> float:
@@ -692,9 +704,9 @@ def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cac
                                   final=len(runs) == n_runs, least_candidate=_least(runs))
         if run["upper"] is not None:
             upper = run["upper"] if upper is None else min(upper, run["upper"])
-        if lower is not None and upper is not None and upper - lower <= 1e-5 * abs(upper):
+        if _narrow(lower, upper):
             break
-    if len(runs) > 1 and runs[0].get("upper_from_iterates"):  # against the final lower
+    if len(runs) > 1 and runs[0].get("upper_from_iterates") and not _narrow(lower, upper):
         runs[0]["upper"] = _run_upper(st, runs[0], base, lower, bounds, ulogs, kw,
                                       final=True, least_candidate=_least(runs))
         upper = min((r["upper"] for r in runs if r["upper"] is not None), default=None)
