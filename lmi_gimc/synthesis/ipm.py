@@ -177,9 +177,11 @@ def dense_data(sdp: StructuredSDP) -> list[tuple[np.ndarray, np.ndarray]]:
     return out
 
 
-def _term_pair(t: Term, u: Term, A: np.ndarray, B: np.ndarray, rows, cols) -> np.ndarray:
-    """``tr(G_t(E_k) A G_u(E_l) B)`` for the coordinates k of t's variable (``rows``)
-    and l of u's (``cols``); ``rows``/``cols`` are :func:`_layout` tuples.
+def _term_pair(t: Term, u: Term, A: np.ndarray, B: np.ndarray, rows, cols,
+               out: np.ndarray) -> None:
+    """Add ``tr(G_t(E_k) A G_u(E_l) B)`` to ``out[k, l]`` for the coordinates k of t's
+    variable (``rows``) and l of u's (``cols``); ``rows``/``cols`` are :func:`_layout`
+    tuples.
 
     With ``k_a = Kᵀe_a`` and ``n_b = Nᵀe_b``, ``G_t(e_a e_bᵀ) = c (k_a n_bᵀ + n_b k_aᵀ)``,
     so each entry for general basis matrices is a sum of four products of entries of
@@ -192,7 +194,8 @@ def _term_pair(t: Term, u: Term, A: np.ndarray, B: np.ndarray, rows, cols) -> np
     KA, NA = t.K @ A, t.N @ A
     BK, BN = B @ u.K.T, B @ u.N.T
     if rows[1] is not None and cols[1] is not None:
-        return _symmetric_pair(t, u, KA, NA, BK, BN)
+        _symmetric_pair(t, u, KA, NA, BK, BN, out)
+        return
     Q1, Q2 = (t.K @ BN).T, (t.K @ BK).T        # N' B Kᵀ, K' B Kᵀ
     Q3, Q4 = (t.N @ BN).T, (t.N @ BK).T        # N' B Nᵀ, K' B Nᵀ
     F = (Q1.T[:, None, None, :] * (NA @ u.K.T)[None, :, :, None]
@@ -200,25 +203,24 @@ def _term_pair(t: Term, u: Term, A: np.ndarray, B: np.ndarray, rows, cols) -> np
          + (KA @ u.K.T)[:, None, :, None] * Q3.T[None, :, None, :]
          + (KA @ u.N.T)[:, None, None, :] * Q4.T[None, :, :, None])
     F = F.reshape(F.shape[0] * F.shape[1], F.shape[2] * F.shape[3])
-    return (t.c * u.c) * _gather(F, rows, cols)
+    out += (t.c * u.c) * _gather(F, rows, cols)
 
 
-def _symmetric_pair(t: Term, u: Term, KA, NA, BK, BN) -> np.ndarray:
-    """The block of :func:`_term_pair` for two symmetric variables (the terms' factors
-    ``t.c·u.c`` included). Relabelling the swapped indices turns each of the four products
-    into ``P_i[b, c]·Q_i[a, d]``, so with ``U = Σ_i vec(Q_i) vec(P_i)ᵀ`` indexed ``[(a, d),
-    (b, c)]`` and ``V = U + Uᵀ`` (symmetric), the swap sum ``U[(a,d),(b,c)] +
-    U[(b,d),(a,c)] + U[(a,c),(b,d)] + U[(b,c),(a,d)]`` is ``V[(a,d),(b,c)] +
-    V[(a,c),(b,d)]``: the rows of t's coordinates ``(a, b)`` need the rows ``(a, ·)`` of
-    ``V`` only, which are built and gathered one slab of ``a`` at a time
-    (:func:`_slabs`: about 2¹⁵ entries, in cache, while ``r·ru²`` is below that; one ``a``
-    per slab above)."""
+def _symmetric_pair(t: Term, u: Term, KA, NA, BK, BN, out: np.ndarray) -> None:
+    """Add the block of :func:`_term_pair` for two symmetric variables (the terms'
+    factors ``t.c·u.c`` included) to ``out``. Relabelling the swapped indices turns each
+    of the four products into ``P_i[b, c]·Q_i[a, d]``, so with ``U = Σ_i vec(Q_i)
+    vec(P_i)ᵀ`` indexed ``[(a, d), (b, c)]`` and ``V = U + Uᵀ`` (symmetric), the swap
+    sum ``U[(a,d),(b,c)] + U[(b,d),(a,c)] + U[(a,c),(b,d)] + U[(b,c),(a,d)]`` is
+    ``V[(a,d),(b,c)] + V[(a,c),(b,d)]``: the rows of t's coordinates ``(a, b)`` need the
+    rows ``(a, ·)`` of ``V`` only, which are built and gathered one slab of ``a`` at a
+    time (:func:`_slabs`: about 2¹⁵ entries, in cache, while ``r·ru²`` is below that; one
+    ``a`` per slab above)."""
     P = np.stack([NA @ u.K.T, NA @ u.N.T, KA @ u.K.T, KA @ u.N.T]) * (t.c * u.c)
     Q = np.stack([t.K @ BN, t.K @ BK, t.N @ BN, t.N @ BK])
     rt, ru = P.shape[1], P.shape[2]
     P, Q = P.reshape(4, rt * ru), Q.reshape(4, rt * ru)
     left, right = np.concatenate([Q, P]), np.concatenate([P, Q])
-    out = np.empty((rt * (rt + 1) // 2, ru * (ru + 1) // 2))
     cols = _pairs((ru,))[2][None, :]
     for v0, v1, r0, r1, first, second, rows in _slabs(rt, ru):
         V = (left[:, v0:v1].T @ right).ravel()
@@ -226,8 +228,7 @@ def _symmetric_pair(t: Term, u: Term, KA, NA, BK, BN) -> np.ndarray:
         block += np.take(V, second)
         block *= rows
         block *= cols
-        out[r0:r1] = block
-    return out
+        out[r0:r1] += block
 
 
 #: entries of ``V`` per slab of :func:`_symmetric_pair` (256 KiB; measured: 2¹⁵ against
@@ -292,7 +293,7 @@ def _schur(sdp: StructuredSDP, Zi: list[np.ndarray], Y: list[np.ndarray]) -> np.
             rt = slice(off[t.group], off[t.group + 1])
             for u in blk.terms:
                 ru = slice(off[u.group], off[u.group + 1])
-                M[rt, ru] += _term_pair(t, u, A, B, idx[t.group], idx[u.group])
+                _term_pair(t, u, A, B, idx[t.group], idx[u.group], M[rt, ru])
         if not ns:
             continue
         C = np.matmul(np.matmul(A, blk.scalars), B)            # A D_s B
