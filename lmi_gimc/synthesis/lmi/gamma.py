@@ -591,28 +591,25 @@ def _run_upper(st: Structure, run: dict[str, Any], base, lower: float | None,
             bounds[key] = _iterate_bound(st, r, base)
         return bounds[key]
 
-    def least(*values):
-        return min((v for v in values if v is not None), default=None)
-
     cand = run["candidate"]
     if cand is None:
         return None
     g = cand["gamma"]
 
-    def enough(u, g, spare_run: bool):  # a tighter upper bound would not narrow the
-        # accuracy (nor, with ``spare_run``, spare a further run)
+    def enough(u, ref, spare_run: bool):  # a tighter upper bound would not narrow the
+        # accuracy (nor, with ``spare_run``, spare a further run); sides from ``ref``
         if lower is None or u is None:
             return False
-        spare = spare_run and not final and g - lower <= 1e-5 * abs(g)
-        return u - lower <= 1e-5 * abs(u) or (not spare and u - g <= g - lower)
-    u_it = least(*(iterates_of(r) for r in run["solved"]))
+        spare = spare_run and not final and ref - lower <= 1e-5 * abs(ref)
+        return _narrow(lower, u) or (not spare and u - ref <= ref - lower)
+    u_it = _least_of(*(iterates_of(r) for r in run["solved"]))
     run["upper_from_iterates"] = enough(u_it, min(g, least_candidate), True)
     if run["upper_from_iterates"]:
         u = u_it
     else:
-        u = least(u_it, bound_from(cand))
+        u = _least_of(u_it, bound_from(cand))
         if not enough(u, g, u_it is not None and u == u_it):
-            u = least(u, bound_from(_least_allowance(st, run["solved"], base)))
+            u = _least_of(u, bound_from(_least_allowance(st, run["solved"], base)))
     entry = {"iterates": True, "gamma": u}
     if u is not None and u == u_it and entry not in ulogs:
         ulogs.append(entry)
@@ -649,7 +646,12 @@ def _narrow(lower: float | None, upper: float | None) -> bool:
     return lower is not None and upper is not None and upper - lower <= 1e-5 * abs(upper)
 
 
-def _least(runs: list[dict[str, Any]]) -> float:
+def _least_of(*values: float | None) -> float | None:
+    """The least of the values that are not None (None without one)."""
+    return min((v for v in values if v is not None), default=None)
+
+
+def _least_candidate(runs: list[dict[str, Any]]) -> float:
     """The least γ of the runs' candidates (inf without one)."""
     return min((r["candidate"]["gamma"] for r in runs if r["candidate"]), default=math.inf)
 
@@ -701,15 +703,16 @@ def _gamma_opt(st: Structure, *, eps: float, solver: str, options: dict, use_cac
         run["candidate"] = next((r for r in reversed(run["solved"]) if _acceptable(r)),
                                 run["solved"][-1] if run["solved"] else None)
         run["upper"] = _run_upper(st, run, base, lower, bounds, ulogs, kw,
-                                  final=len(runs) == n_runs, least_candidate=_least(runs))
+                                  final=len(runs) == n_runs,
+                                  least_candidate=_least_candidate(runs))
         if run["upper"] is not None:
             upper = run["upper"] if upper is None else min(upper, run["upper"])
         if _narrow(lower, upper):
             break
     if len(runs) > 1 and runs[0].get("upper_from_iterates") and not _narrow(lower, upper):
         runs[0]["upper"] = _run_upper(st, runs[0], base, lower, bounds, ulogs, kw,
-                                      final=True, least_candidate=_least(runs))
-        upper = min((r["upper"] for r in runs if r["upper"] is not None), default=None)
+                                      final=True, least_candidate=_least_candidate(runs))
+        upper = _least_of(*(r["upper"] for r in runs))
     solved = [r for run in runs for r in run["solved"]]
     certified = lower is not None and upper is not None and lower <= upper * (1 + 1e-12)
     floor = _pass_floor(pass_rtol)
